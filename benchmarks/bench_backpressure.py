@@ -17,6 +17,7 @@ with ``Retry-After``).
 from __future__ import annotations
 
 import asyncio
+import gc
 import tempfile
 import time
 from pathlib import Path
@@ -44,6 +45,10 @@ async def _load(url: str, bodies: list[bytes]) -> dict[str, Any]:
     headers = {"Authorization": f"Bearer {TOKEN}", "Content-Type": "application/json"}
     limits = httpx.Limits(max_connections=CONCURRENCY, max_keepalive_connections=CONCURRENCY)
     counter = iter(range(10**9))
+    # the load generator's own full collections (it holds the scenario pool and the engine's
+    # imports) would pause every request it times: freeze what it holds before measuring
+    gc.collect()
+    gc.freeze()
     async with httpx.AsyncClient(base_url=url, timeout=30.0, limits=limits) as client:
         deadline = time.perf_counter() + DURATION_S
 

@@ -41,6 +41,7 @@ from service.core.config import Settings, is_loopback
 from service.enrolment import UavKeys
 from service.errors import InsecureTransportError, StationStartError
 from service.fleet import Fleet
+from service.heap import freeze_start_up_objects
 from service.limits import BodyLimitMiddleware
 from service.openapi_doc import customise_openapi
 from service.planning import Planner
@@ -222,6 +223,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
             bus = await anyio.to_thread.run_sync(_open)
             app.state.plan_bus = bus
+            log.debug("start-up objects frozen: %d", freeze_start_up_objects())
             try:
                 yield
             finally:

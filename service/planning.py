@@ -39,6 +39,7 @@ from service.errors import (
     PlannerUnavailableError,
     PlanTimeoutError,
 )
+from service.heap import freeze_start_up_objects
 
 __all__ = ["Admission", "Planner"]
 
@@ -61,6 +62,7 @@ def _warm() -> int:
     import erep_engine.planner  # noqa: F401
 
     _lower_priority()
+    freeze_start_up_objects()
     return os.getpid()
 
 

@@ -25,6 +25,7 @@ import logging
 import queue
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -76,6 +77,21 @@ TELEMETRY_KEY = f"{KEY_ROOT}/*/uav/*/telemetry"
 #: Bound of the publish queue: a station that cannot publish does not grow without limit.
 _QUEUE_SIZE = 1024
 _STOP = object()
+
+
+@dataclass(frozen=True, slots=True)
+class _Latest:
+    """A network's newest plan as the bus keeps it: its exact JSON bytes, not the model.
+
+    A ``StoredPlan`` is hundreds of Python objects (its waypoints, candidates and FAPs); kept for
+    every network, they made each full garbage collection of the station walk them all and
+    stall the event loop (about 130 ms with 600 networks). Bytes are one object, and they are
+    what a reply sends anyway.
+    """
+
+    network_id: str
+    version: int
+    payload: bytes
 
 
 class ZenohSettings(Protocol):
@@ -135,7 +151,7 @@ class PlanBus:
         self._connect = _endpoints(_config_value(config, "connect/endpoints"), self._mode)
         self._latest = latest
         self._lock = threading.Lock()
-        self._cache: dict[str, StoredPlan] = {}
+        self._cache: dict[str, _Latest] = {}
         self._session: zenoh.Session | None = None
         self._handles: list[Any] = []
         self._queue: queue.Queue[object] = queue.Queue(maxsize=_QUEUE_SIZE)
@@ -292,10 +308,14 @@ class PlanBus:
         plan's JSON when the caller already has it, is sent as it is.
         """
         try:
+            if payload is None:
+                payload = stored.model_dump_json()
             with self._lock:
                 known = self._cache.get(stored.network_id)
                 if known is None or stored.version >= known.version:
-                    self._cache[stored.network_id] = stored
+                    self._cache[stored.network_id] = _Latest(
+                        stored.network_id, stored.version, payload.encode()
+                    )
             self._notify("plan", stored)
             if self._session is None:
                 log.warning(
@@ -341,7 +361,7 @@ class PlanBus:
                     "push of plan %s v%d on %s failed: %s", item.plan_id, item.version, key, exc
                 )
 
-    def _signature(self, plan: StoredPlan, key: str, data: bytes) -> bytes | None:
+    def _signature(self, plan: StoredPlan | _Latest, key: str, data: bytes) -> bytes | None:
         """The attachment signing ``data`` (the plan's JSON) on ``key``, issued now."""
         if self._signer is None:
             return None
@@ -356,6 +376,12 @@ class PlanBus:
 
     def latest_plan(self, network_id: str) -> StoredPlan | None:
         """The newest plan of a network known to the bus (cache) or to the store."""
+        latest = self._latest_sent(network_id)
+        return None if latest is None else StoredPlan.model_validate_json(latest.payload)
+
+    def _latest_sent(self, network_id: str) -> _Latest | None:
+        """The newest plan of a network, as the bytes to send: the store's, or the cache's when
+        it is newer or the store cannot answer."""
         with self._lock:
             cached = self._cache.get(network_id)
         stored: StoredPlan | None = None
@@ -364,11 +390,9 @@ class PlanBus:
                 stored = self._latest(network_id)
             except (StoreUnavailableError, ValidationError):  # answer from the cache, log it
                 log.exception("latest plan of %r: store lookup failed", network_id)
-        if cached is None:
-            return stored
-        if stored is None or cached.version >= stored.version:
+        if stored is None or (cached is not None and cached.version >= stored.version):
             return cached
-        return stored
+        return _Latest(stored.network_id, stored.version, stored.model_dump_json().encode())
 
     def _on_query(self, query: zenoh.Query) -> None:
         key = str(query.key_expr)
@@ -380,7 +404,7 @@ class PlanBus:
                 and parts[2] == "plan"
                 and ("*" not in parts[1] and "$" not in parts[1])
             ):
-                found = self.latest_plan(parts[1])
+                found = self._latest_sent(parts[1])
                 plans = [found] if found is not None else []
             else:  # a wildcard query: answer what the cache holds
                 with self._lock:
@@ -391,7 +415,7 @@ class PlanBus:
                     ]
             for plan in plans:
                 reply_key = plan_key(plan.network_id)
-                data = plan.model_dump_json().encode()
+                data = plan.payload
                 query.reply(
                     reply_key,
                     data,
