@@ -1,10 +1,17 @@
 """Backpressure of ``POST /plan``: 32 concurrent clients against a live station (issue 11).
 
 The same distinct feasible scenarios as ``bench_service`` (10 FAPs each), sent by ``CONCURRENCY``
-asyncio httpx clients in a closed loop for ``DURATION_S``; a client refused with 503
-``planner-busy`` waits ``BACKOFF_S`` (not the advertised ``Retry-After``, to keep the pressure on)
-and sends its next request. The station runs as shipped (``EREP_MAX_QUEUED_PLANS`` default,
-planning in worker processes, Zenoh on, a token).
+asyncio clients in a closed loop for ``DURATION_S``; a client refused with 503 ``planner-busy``
+waits ``BACKOFF_S`` (not the advertised ``Retry-After``, to keep the pressure on) and sends its
+next request. The station runs as shipped (``EREP_MAX_QUEUED_PLANS`` default, planning in worker
+processes, Zenoh on, a token).
+
+The load generator shares this machine's 2 cores with the station, so it must be light: it is
+aiohttp (a C HTTP parser), which drives 32 clients and some 400 requests/s with about 15 % of one
+core. The httpx client, the project's own, took 65-80 % of a core for the same load, and the
+latencies it measured were then partly its own queueing (refusals p99 about 40-70 ms against
+about 8 ms here). The generator also freezes its start-up objects so that its own full garbage
+collections do not pause the requests it times.
 
 Figures: answered (201) requests per second and their latency p50/p99/max [ms], refusals (503)
 and their latency p99/max [ms], anything else in ``other``, and the load generator's own CPU
@@ -23,7 +30,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import httpx
+import aiohttp
 
 from benchmarks.bench_service import TOKEN, _percentile, scenario_pool
 from clients.launch import Station
@@ -43,29 +50,31 @@ async def _load(url: str, bodies: list[bytes]) -> dict[str, Any]:
     other: dict[str, int] = {}
     retry_after: set[str | None] = set()
     headers = {"Authorization": f"Bearer {TOKEN}", "Content-Type": "application/json"}
-    limits = httpx.Limits(max_connections=CONCURRENCY, max_keepalive_connections=CONCURRENCY)
     counter = iter(range(10**9))
     # the load generator's own full collections (it holds the scenario pool and the engine's
     # imports) would pause every request it times: freeze what it holds before measuring
     gc.collect()
     gc.freeze()
-    async with httpx.AsyncClient(base_url=url, timeout=30.0, limits=limits) as client:
+    connector = aiohttp.TCPConnector(limit=CONCURRENCY)
+    timeout = aiohttp.ClientTimeout(total=30.0)
+    async with aiohttp.ClientSession(url, connector=connector, timeout=timeout) as client:
         deadline = time.perf_counter() + DURATION_S
 
         async def worker() -> None:
             while time.perf_counter() < deadline:
                 body = bodies[next(counter) % len(bodies)]
                 started = time.perf_counter()
-                response = await client.post("/plan", content=body, headers=headers)
+                async with client.post("/plan", data=body, headers=headers) as response:
+                    await response.read()
                 elapsed = 1000 * (time.perf_counter() - started)
-                if response.status_code == 201:
+                if response.status == 201:
                     answered.append(elapsed)
-                elif response.status_code == 503:
+                elif response.status == 503:
                     refused.append(elapsed)
                     retry_after.add(response.headers.get("retry-after"))
                     await asyncio.sleep(BACKOFF_S)
                 else:
-                    key = str(response.status_code)
+                    key = str(response.status)
                     other[key] = other.get(key, 0) + 1
 
         started = time.perf_counter()
@@ -73,8 +82,10 @@ async def _load(url: str, bodies: list[bytes]) -> dict[str, Any]:
         await asyncio.gather(*(worker() for _ in range(CONCURRENCY)))
         wall = time.perf_counter() - started
         client_cpu = time.process_time() - cpu_started
+    gc.unfreeze()
     return {
         "concurrency": CONCURRENCY,
+        "load_generator": f"aiohttp {aiohttp.__version__}",
         "wall_s": round(wall, 2),
         "answered": len(answered),
         "answered_per_s": round(len(answered) / wall, 1),

@@ -247,12 +247,15 @@ def test_queryable_survives_a_failing_store_and_answers_wildcards(endpoint: str)
 
     station = station_bus(zenoh_config("router", [endpoint], []), latest=broken_store)
     with station, zenoh.open(agent_zenoh_config([endpoint])) as client:
-        station.publish(plan_v(2))
+        pushed = plan_v(2)
+        station.publish(pushed)
         station.publish(stored(spec_plan("vec-b"), 1, network_id="other"))
         mine = [r.ok for r in client.get(plan_key(NET), timeout=1.0)]
         every = [r.ok for r in client.get("erep/*/plan", timeout=1.0)]
     assert len(mine) == 1 and mine[0] is not None
     assert StoredPlan.model_validate_json(mine[0].payload.to_bytes()).version == 2
+    # the cache answers with the very bytes that were pushed (and signed), not a re-serialisation
+    assert mine[0].payload.to_bytes() == pushed.model_dump_json().encode()
     keys = sorted(str(s.key_expr) for s in every if s is not None)
     assert keys == ["erep/net/plan", "erep/other/plan"]
 
