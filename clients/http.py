@@ -7,9 +7,16 @@ same way::
     urn:erep:problem:invalid-request            -> InvalidRequestError
     urn:erep:problem:demand-exceeds-fair-share  -> DemandExceedsFairShareError
     urn:erep:problem:infeasible                 -> InfeasibleError
-    any other 422 problem (plan-timeout...)     -> InvalidRequestError
+    any other 422 problem (non-finite-plan...)  -> InvalidRequestError
+    503 planner-busy, after the retries         -> StationBusyError (a StationError)
     anything else (401, 404, 413, 415, 503...)  -> StationError (an ErepError) with .status
     no answer (refused, timeout)                -> StationUnreachableError (a StationError)
+
+A ``POST /plan`` refused with 503 ``planner-busy`` was refused from its headers alone (the
+station's queue was full; nothing was planned or stored), so it is safe to send again: both
+clients do, ``busy_retries`` times (default 2), each after the ``Retry-After`` the station gave
+(at most ``max_retry_wait_s``), stretched by up to a quarter at random so that refused clients do
+not all come back at the same instant. Nothing else is retried.
 
 ``plan_remote(request, server, token)`` is the ``erep plan FILE --server URL`` entry point.
 """
@@ -17,10 +24,14 @@ same way::
 from __future__ import annotations
 
 import os
+import random
+import time
+from email.utils import parsedate_to_datetime
 from types import TracebackType
 from typing import Any, Self, TypeVar
 from uuid import UUID
 
+import anyio
 import httpx
 from pydantic import BaseModel, ValidationError
 
@@ -43,6 +54,7 @@ from service.contract import (
 __all__ = [
     "AsyncErepClient",
     "ErepClient",
+    "StationBusyError",
     "StationError",
     "StationUnreachableError",
     "plan_remote",
@@ -92,6 +104,57 @@ class StationUnreachableError(StationError):
     title = "Station unreachable"
 
 
+class StationBusyError(StationError):
+    """503 ``planner-busy``: the station's planner queue was full, still after the retries."""
+
+    code = "station-busy"
+    title = "Station busy"
+
+    def __init__(self, message: str, *, retry_after_s: float | None, **kwargs: Any) -> None:
+        super().__init__(message, **kwargs)
+        #: What the station's last ``Retry-After`` asked for [s] (None: no such header).
+        self.retry_after_s = retry_after_s
+
+
+#: The problem type of a request refused before it was read: safe to send again.
+_BUSY = f"{PROBLEM_TYPE_PREFIX}planner-busy"
+
+
+def _retry_after_s(response: httpx.Response) -> float | None:
+    """``Retry-After`` in seconds: delay-seconds or an HTTP-date (RFC 9110, 10.2.3)."""
+    value = response.headers.get("retry-after")
+    if value is None:
+        return None
+    value = value.strip()
+    if value.isdigit():
+        return float(value)
+    try:
+        return max(0.0, parsedate_to_datetime(value).timestamp() - time.time())
+    except (TypeError, ValueError):
+        return None
+
+
+def _is_busy(response: httpx.Response) -> bool:
+    if response.status_code != 503:
+        return False
+    try:
+        problem = response.json()
+    except ValueError:
+        return False
+    return isinstance(problem, dict) and problem.get("type") == _BUSY
+
+
+def _busy_wait_s(
+    response: httpx.Response, attempt: int, retries: int, cap_s: float
+) -> float | None:
+    """How long to wait before sending a refused request again, or None: not to send it again
+    (not a ``planner-busy`` refusal, or ``retries`` already spent)."""
+    if attempt >= retries or not _is_busy(response):
+        return None
+    wait = min(_retry_after_s(response) or 1.0, cap_s)
+    return wait * (1.0 + 0.25 * random.random())
+
+
 def _error_from(response: httpx.Response) -> ErepError:
     try:
         problem = response.json()
@@ -112,6 +175,14 @@ def _error_from(response: httpx.Response) -> ErepError:
         engine_class = InvalidRequestError  # another refusal of the request (plan-timeout...)
     if engine_class is not None and kind.startswith(PROBLEM_TYPE_PREFIX):
         return engine_class(detail, errors=errors)
+    if kind == _BUSY and response.status_code == 503:
+        return StationBusyError(
+            f"HTTP 503 {problem.get('title', '')}: {detail}".replace("  ", " "),
+            retry_after_s=_retry_after_s(response),
+            status=503,
+            problem=problem,
+            errors=errors,
+        )
     return StationError(
         f"HTTP {response.status_code} {problem.get('title', '')}: {detail}".replace("  ", " "),
         status=response.status_code,
@@ -150,7 +221,8 @@ class ErepClient:
     """Synchronous client of one station.
 
     ``ErepClient("http://127.0.0.1:8000", token=...)``; use it as a context manager, or call
-    ``close()``. ``transport`` lets tests pass an ``httpx`` transport.
+    ``close()``. ``busy_retries`` and ``max_retry_wait_s``: how a ``planner-busy`` refusal is
+    sent again (module docstring). ``transport`` lets tests pass an ``httpx`` transport.
     """
 
     def __init__(
@@ -159,11 +231,15 @@ class ErepClient:
         token: str | None = None,
         *,
         timeout: float = 30.0,
+        busy_retries: int = 2,
+        max_retry_wait_s: float = 10.0,
         transport: httpx.BaseTransport | None = None,
     ) -> None:
         self._http = httpx.Client(
             base_url=base_url, headers=_headers(token), timeout=timeout, transport=transport
         )
+        self.busy_retries = busy_retries
+        self.max_retry_wait_s = max_retry_wait_s
 
     def close(self) -> None:
         self._http.close()
@@ -177,10 +253,19 @@ class ErepClient:
         self.close()
 
     def _send(self, method: str, url: str, **kwargs: Any) -> httpx.Response:
-        try:
-            return self._http.request(method, url, **kwargs)
-        except httpx.TransportError as exc:
-            raise StationUnreachableError(f"no answer from {self._http.base_url}: {exc}") from exc
+        attempt = 0
+        while True:
+            try:
+                response = self._http.request(method, url, **kwargs)
+            except httpx.TransportError as exc:
+                raise StationUnreachableError(
+                    f"no answer from {self._http.base_url}: {exc}"
+                ) from exc
+            wait = _busy_wait_s(response, attempt, self.busy_retries, self.max_retry_wait_s)
+            if wait is None:
+                return response
+            attempt += 1
+            time.sleep(wait)
 
     def plan(self, request: PlanRequest) -> StoredPlan:
         """``POST /plan``: plan, store as the network's next version and return it."""
@@ -236,11 +321,15 @@ class AsyncErepClient:
         token: str | None = None,
         *,
         timeout: float = 30.0,
+        busy_retries: int = 2,
+        max_retry_wait_s: float = 10.0,
         transport: httpx.AsyncBaseTransport | None = None,
     ) -> None:
         self._http = httpx.AsyncClient(
             base_url=base_url, headers=_headers(token), timeout=timeout, transport=transport
         )
+        self.busy_retries = busy_retries
+        self.max_retry_wait_s = max_retry_wait_s
 
     async def aclose(self) -> None:
         await self._http.aclose()
@@ -254,10 +343,19 @@ class AsyncErepClient:
         await self.aclose()
 
     async def _send(self, method: str, url: str, **kwargs: Any) -> httpx.Response:
-        try:
-            return await self._http.request(method, url, **kwargs)
-        except httpx.TransportError as exc:
-            raise StationUnreachableError(f"no answer from {self._http.base_url}: {exc}") from exc
+        attempt = 0
+        while True:
+            try:
+                response = await self._http.request(method, url, **kwargs)
+            except httpx.TransportError as exc:
+                raise StationUnreachableError(
+                    f"no answer from {self._http.base_url}: {exc}"
+                ) from exc
+            wait = _busy_wait_s(response, attempt, self.busy_retries, self.max_retry_wait_s)
+            if wait is None:
+                return response
+            attempt += 1
+            await anyio.sleep(wait)
 
     async def plan(self, request: PlanRequest) -> StoredPlan:
         response = await self._send("POST", "/plan", content=_plan_body(request), headers=_JSON)

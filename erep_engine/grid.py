@@ -22,10 +22,13 @@ __all__ = ["MAX_GRID_WORK", "GridSlice", "grid_candidates", "grid_slice"]
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
-#: Most grid-point-by-FAP distance tests for one plan (about 10 s on the project's machine):
-#: the time guard of grid mode. Memory is bounded apart, by evaluating in blocks.
-MAX_GRID_WORK = 600_000_000
-_CHUNK_POINTS = 2_000_000
+#: Most grid-point-by-FAP distance tests for one plan (about 7 ns each, so at most about 2 s
+#: on the project's 2-core machine): the time guard of grid mode. Memory does not grow with the
+#: grid: it is evaluated in blocks, and only each layer's count is kept.
+MAX_GRID_WORK = 300_000_000
+#: Points per evaluated block: its float64 temporaries (2 MiB) stay in the CPU's cache. Blocks of
+#: whole layers of 2 million points and more ran 5-8 times slower per test.
+_BLOCK_POINTS = 1 << 18
 
 
 @dataclass(frozen=True)
@@ -81,35 +84,70 @@ def grid_slice(centres: FloatArray, radii: FloatArray, step: float) -> GridSlice
             "geometry 'exact'"
         )
     x, y, z = axes
-    valid = np.empty((x.size, y.size, z.size), dtype=bool)
-    chunk = max(1, _CHUNK_POINTS // (x.size * y.size))  # layers per pass, to bound memory
-    for k in range(0, z.size, chunk):
-        valid[:, :, k : k + chunk] = _valid_block(x, y, z[k : k + chunk], centres, radii)
-    counts = valid.sum(axis=(0, 1))
+    counts, first = _layer_counts(x, y, z, centres, radii)
     if counts.max() == 0:
         return None
     tied = np.flatnonzero(counts == counts.max())
-    if tied.size == 1:
-        layer = int(tied[0])
-    else:
-        # First valid point of each tied layer in scan order (x, then y): the smallest wins.
-        keys = [int(np.argmax(valid[:, :, k].reshape(-1))) for k in tied]
-        layer = int(tied[int(np.argmin(keys))])
-    ix, iy = np.nonzero(valid[:, :, layer])
+    # Ties: the first valid point of each tied layer in scan order (x, then y): the smallest wins.
+    layer = int(tied[0]) if tied.size == 1 else int(tied[int(np.argmin(first[tied]))])
+    ix, iy = np.nonzero(_valid_layer(x, y, z[layer], centres, radii))
     xs, ys = x[ix], y[iy]
     centre = np.array([xs.mean(), ys.mean(), z[layer]])
     return GridSlice(float(z[layer]), centre, xs, ys, step)
 
 
+def _blocks(nx: int, points_per_x: int) -> list[slice]:
+    """Slices of the x axis whose blocks hold at most about ``_BLOCK_POINTS`` points."""
+    width = max(1, _BLOCK_POINTS // max(1, points_per_x))
+    return [slice(i, min(i + width, nx)) for i in range(0, nx, width)]
+
+
+def _layer_counts(
+    x: FloatArray, y: FloatArray, z: FloatArray, centres: FloatArray, radii: FloatArray
+) -> tuple[IntArray, IntArray]:
+    """Each layer's number of valid points, and the scan-order index (x major, then y) of its
+    first valid one (``x.size * y.size`` when it has none)."""
+    counts = np.zeros(z.size, dtype=np.int64)
+    first = np.full(z.size, x.size * y.size, dtype=np.int64)
+    layers = max(1, _BLOCK_POINTS // (x.size * y.size))  # whole layers per block when they fit
+    for k in range(0, z.size, layers):
+        zk = z[k : k + layers]
+        for xs in _blocks(x.size, y.size * zk.size):
+            valid = _valid_block(x[xs], y, zk, centres, radii)
+            flat = valid.reshape(-1, zk.size)  # (x, y) in scan order, by layer
+            found = flat.any(axis=0)
+            index = xs.start * y.size + np.argmax(flat, axis=0)
+            counts[k : k + zk.size] += flat.sum(axis=0)
+            first[k : k + zk.size] = np.where(
+                found, np.minimum(first[k : k + zk.size], index), first[k : k + zk.size]
+            )
+    return counts, first
+
+
+def _valid_layer(
+    x: FloatArray, y: FloatArray, z: float, centres: FloatArray, radii: FloatArray
+) -> npt.NDArray[np.bool_]:
+    """The valid points of the layer at altitude ``z``, shape ``(x.size, y.size)``."""
+    layer = np.empty((x.size, y.size), dtype=bool)
+    at = np.array([z])
+    for xs in _blocks(x.size, y.size):
+        layer[xs] = _valid_block(x[xs], y, at, centres, radii)[:, :, 0]
+    return layer
+
+
 def _valid_block(
     x: FloatArray, y: FloatArray, z: FloatArray, centres: FloatArray, radii: FloatArray
 ) -> npt.NDArray[np.bool_]:
-    """Which grid points (x, y, z) are within range of every FAP and not a FAP's position."""
+    """Which grid points (x, y, z) are within range of every FAP and not a FAP's position:
+    sqrt(dx^2 + dy^2 + dz^2) <= r_i and > 0, summed in that order, in place in one buffer."""
     valid = np.ones((x.size, y.size, z.size), dtype=bool)
+    d = np.empty(valid.shape)
     for (cx, cy, cz), r in zip(centres, radii, strict=True):
-        d2 = (x - cx)[:, None, None] ** 2 + (y - cy)[None, :, None] ** 2
-        d = np.sqrt(d2 + (z - cz)[None, None, :] ** 2)
-        valid &= (d <= r) & (d > 0)
+        dxy = (x - cx)[:, None] ** 2 + (y - cy)[None, :] ** 2
+        np.add(dxy[:, :, None], ((z - cz) ** 2)[None, None, :], out=d)
+        np.sqrt(d, out=d)
+        valid &= d <= r
+        valid &= d > 0
     return valid
 
 

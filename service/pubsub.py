@@ -36,6 +36,9 @@ from pydantic import ValidationError
 from service.contract import (
     ACKS_KEY,
     KEY_ROOT,
+    PLANS_KEY,
+    TELEMETRY_KEY,
+    UAVS_KEY,
     BusStatus,
     RejectedCounts,
     StoredPlan,
@@ -43,6 +46,7 @@ from service.contract import (
     UavStatus,
     parse_uav_key,
     plan_key,
+    uav_key,
 )
 from service.contract.acl import access_control
 from service.contract.session import TlsFiles, ZenohMode, zenoh_config
@@ -69,10 +73,6 @@ Listener = Callable[[str, StoredPlan | Telemetry], None]
 
 #: The store's "latest plan of a network" lookup: ``latest(network_id) -> StoredPlan | None``.
 LatestPlan = Callable[[str], StoredPlan | None]
-
-PLANS_KEY = f"{KEY_ROOT}/*/plan"
-UAVS_KEY = f"{KEY_ROOT}/*/uav/*"
-TELEMETRY_KEY = f"{KEY_ROOT}/*/uav/*/telemetry"
 
 #: Bound of the publish queue: a station that cannot publish does not grow without limit.
 _QUEUE_SIZE = 1024
@@ -428,6 +428,27 @@ class PlanBus:
             query.drop()  # type: ignore[no-untyped-call]
 
     # -- UAVs ---------------------------------------------------------------------------------
+
+    def recheck_token(self, network_id: str, uav_id: str) -> None:
+        """Ask the network whether the UAV's liveliness token is alive, and take it if so.
+
+        For a UAV enrolled while it already flies: its token reached the station before its key
+        did, was refused as unenrolled and, being declared once, would never come again. Called
+        on enrolment; returns at once (the answers arrive on Zenoh's threads), never raises.
+        """
+        session = self._session
+        if session is None:
+            return
+
+        def on_reply(reply: zenoh.Reply) -> None:
+            sample = reply.ok
+            if sample is not None:
+                self._on_liveliness(sample)
+
+        try:
+            session.liveliness().get(uav_key(network_id, uav_id), handler=on_reply, timeout=5.0)
+        except zenoh.ZError as exc:
+            log.warning("liveliness query for UAV %s of %r failed: %s", uav_id, network_id, exc)
 
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)

@@ -302,8 +302,12 @@ def test_garbage_is_logged_once_and_short(
     """Before: each garbage payload was copied into the log about three times (10 x 1 MiB grew a
     log by 29 MiB)."""
     with caplog.at_level(logging.DEBUG):
-        for i in range(10):
-            attacker.put(plan_key(NET), bytes([65 + i]) * (1 << 20))
+        for i in range(10):  # blocking, so that Zenoh itself drops none of them under load
+            attacker.put(
+                plan_key(NET),
+                bytes([65 + i]) * (1 << 20),
+                congestion_control=zenoh.CongestionControl.BLOCK,
+            )
         assert wait_for(lambda: flying.agent.drops.total() >= 10, timeout=10.0)
     logged = sum(len(r.getMessage()) for r in caplog.records)
     assert logged < 4096, logged

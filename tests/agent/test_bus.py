@@ -271,3 +271,37 @@ def test_a_depleted_uav_lands_and_leaves_the_network(
         assert wait_for(lambda: not bus.uavs(NET), timeout=10.0)
     assert r.thread.is_alive()  # landed, not crashed
     assert "battery depleted" in caplog.text
+
+
+def test_a_uav_enrolled_while_it_flies_is_listed(
+    bus: PlanBus, endpoint: str, agents: list[Running]
+) -> None:
+    """Before: a UAV whose liveliness token reached the station before its key was enrolled was
+    refused once (unenrolled) and then never listed, its token being declared only once: the
+    e2e test of an agent started before its station failed whenever the agent connected first."""
+    from clients.agent import AgentSettings
+    from service.contract.signing import generate_private_key, public_key_b64
+    from tests.agent.conftest import STATION_KEY, UAV_KEYS
+
+    key = generate_private_key()
+    settings = AgentSettings(
+        network_id=NET,
+        uav_id="enrolled-late",
+        station_key=STATION_KEY.public_key(),
+        key=key,
+        speedup=100.0,
+        telemetry_hz=50.0,
+        query_timeout_s=0.5,
+        connect=[endpoint],
+    )
+    agent = Agent(agent_zenoh_config([endpoint]), settings)
+    stop = threading.Event()
+    thread = threading.Thread(target=agent.run, args=(stop,), daemon=True)
+    thread.start()
+    agents.append(Running(agent, stop, thread))
+    # its token and telemetry come and are refused: it is not enrolled
+    assert wait_for(lambda: bus.rejected(NET).unenrolled >= 3, timeout=10.0)
+    assert not bus.uavs(NET)
+    UAV_KEYS.enrol(NET, "enrolled-late", public_key_b64(key))
+    bus.recheck_token(NET, "enrolled-late")  # what PUT .../key does once the key is stored
+    assert wait_for(lambda: [u.uav_id for u in bus.uavs(NET)] == ["enrolled-late"], timeout=10.0)

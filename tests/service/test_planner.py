@@ -109,8 +109,9 @@ def test_a_killed_worker_is_replaced_and_a_plan_it_was_on_gives_503(tmp_path: Pa
         assert api.get("/readyz").json()["planner"]["workers_replaced"] >= 1
 
 
-# A request the engine needs seconds for, whatever engine speed-ups come: SPEC vec-a on a 0.15 m
-# grid at 20 dBm (about 400 million point-FAP tests, within the grid guard).
+# A request the engine needs seconds for, whatever engine speed-ups come: SPEC vec-a on a 0.17 m
+# grid at 20 dBm (about 280 million point-FAP tests, within the grid guard of 300 million; about
+# 1.5 s on the project's machine).
 SLOW = {
     "network_id": "slow",
     "faps": [
@@ -119,7 +120,7 @@ SLOW = {
     ],
     "options": {
         "geometry": "grid",
-        "grid_step_m": 0.15,
+        "grid_step_m": 0.17,
         "tx_power": {"policy": "fixed", "dbm": 20},
         "min_separation_m": 0,
     },

@@ -12,7 +12,7 @@ import anyio.to_thread
 from fastapi import APIRouter, Path, Response, status
 
 from erep_engine.schema import ID_PATTERN
-from service.api.deps import JsonBody, UavKeysDep, WriteAccess
+from service.api.deps import Bus, JsonBody, UavKeysDep, WriteAccess
 from service.api.responses import problems
 from service.contract import EnrolledUav, UavKeyIn
 from service.errors import NotFoundError
@@ -44,12 +44,16 @@ async def enrol_uav(
     uav_id: UavId,
     body: UavKeyIn,
     keys: UavKeysDep,
+    bus: Bus,
     _auth: WriteAccess,
     _json: JsonBody,
 ) -> Response:
     """From now on the station takes this UAV's telemetry and acks when signed by `public_key`
-    (the key its agent prints at start); `201` for a new UAV, `200` for a new key."""
+    (the key its agent prints at start); `201` for a new UAV, `200` for a new key. A UAV already
+    flying is listed as soon as its next signed telemetry arrives."""
     enrolled, new = await anyio.to_thread.run_sync(keys.enrol, network_id, uav_id, body.public_key)
+    if bus is not None:  # its token may have come, and been refused, before its key
+        bus.recheck_token(network_id, uav_id)
     return Response(
         enrolled.model_dump_json(),
         status_code=status.HTTP_201_CREATED if new else status.HTTP_200_OK,
