@@ -26,6 +26,8 @@ from __future__ import annotations
 import os
 import random
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from email.utils import parsedate_to_datetime
 from types import TracebackType
 from typing import Any, Self, TypeVar
@@ -144,15 +146,30 @@ def _is_busy(response: httpx.Response) -> bool:
     return isinstance(problem, dict) and problem.get("type") == _BUSY
 
 
-def _busy_wait_s(
-    response: httpx.Response, attempt: int, retries: int, cap_s: float
-) -> float | None:
-    """How long to wait before sending a refused request again, or None: not to send it again
-    (not a ``planner-busy`` refusal, or ``retries`` already spent)."""
-    if attempt >= retries or not _is_busy(response):
-        return None
-    wait = min(_retry_after_s(response) or 1.0, cap_s)
-    return wait * (1.0 + 0.25 * random.random())
+class _Retries:
+    """The retries left to one request: ``wait_after(response)`` is how long to wait before
+    sending it again, or None to keep this response (not a ``planner-busy`` refusal, or no retry
+    left). The wait is the station's ``Retry-After`` (at most ``cap_s``) stretched by up to a
+    quarter at random."""
+
+    def __init__(self, retries: int, cap_s: float) -> None:
+        self.left = retries
+        self.cap_s = cap_s
+
+    def wait_after(self, response: httpx.Response) -> float | None:
+        if self.left <= 0 or not _is_busy(response):
+            return None
+        self.left -= 1
+        return min(_retry_after_s(response) or 1.0, self.cap_s) * (1.0 + 0.25 * random.random())
+
+
+@contextmanager
+def _reaching(base_url: httpx.URL) -> Iterator[None]:
+    """Raise ``StationUnreachableError`` for a request that got no HTTP answer."""
+    try:
+        yield
+    except httpx.TransportError as exc:
+        raise StationUnreachableError(f"no answer from {base_url}: {exc}") from exc
 
 
 def _error_from(response: httpx.Response) -> ErepError:
@@ -253,19 +270,13 @@ class ErepClient:
         self.close()
 
     def _send(self, method: str, url: str, **kwargs: Any) -> httpx.Response:
-        attempt = 0
-        while True:
-            try:
+        retries = _Retries(self.busy_retries, self.max_retry_wait_s)
+        with _reaching(self._http.base_url):
+            response = self._http.request(method, url, **kwargs)
+            while (wait := retries.wait_after(response)) is not None:
+                time.sleep(wait)
                 response = self._http.request(method, url, **kwargs)
-            except httpx.TransportError as exc:
-                raise StationUnreachableError(
-                    f"no answer from {self._http.base_url}: {exc}"
-                ) from exc
-            wait = _busy_wait_s(response, attempt, self.busy_retries, self.max_retry_wait_s)
-            if wait is None:
-                return response
-            attempt += 1
-            time.sleep(wait)
+        return response
 
     def plan(self, request: PlanRequest) -> StoredPlan:
         """``POST /plan``: plan, store as the network's next version and return it."""
@@ -343,19 +354,13 @@ class AsyncErepClient:
         await self.aclose()
 
     async def _send(self, method: str, url: str, **kwargs: Any) -> httpx.Response:
-        attempt = 0
-        while True:
-            try:
+        retries = _Retries(self.busy_retries, self.max_retry_wait_s)
+        with _reaching(self._http.base_url):
+            response = await self._http.request(method, url, **kwargs)
+            while (wait := retries.wait_after(response)) is not None:
+                await anyio.sleep(wait)
                 response = await self._http.request(method, url, **kwargs)
-            except httpx.TransportError as exc:
-                raise StationUnreachableError(
-                    f"no answer from {self._http.base_url}: {exc}"
-                ) from exc
-            wait = _busy_wait_s(response, attempt, self.busy_retries, self.max_retry_wait_s)
-            if wait is None:
-                return response
-            attempt += 1
-            await anyio.sleep(wait)
+        return response
 
     async def plan(self, request: PlanRequest) -> StoredPlan:
         response = await self._send("POST", "/plan", content=_plan_body(request), headers=_JSON)
