@@ -5,6 +5,7 @@
     ServiceError                       status  problem type (``urn:erep:problem:<code>``)
     ├── UnauthorizedError              401     ``unauthorized`` (with ``WWW-Authenticate``)
     ├── NotFoundError                  404     ``not-found``
+    ├── BodyTimeoutError               408     ``body-timeout`` (EREP_BODY_TIMEOUT_S)
     ├── TooManyUavsError               409     ``too-many-uavs`` (EREP_MAX_UAVS_PER_NETWORK)
     ├── PayloadTooLargeError           413     ``payload-too-large``
     ├── UnsupportedMediaTypeError      415     ``unsupported-media-type``
@@ -86,6 +87,17 @@ class NotFoundError(ServiceError):
     status = 404
     code = "not-found"
     title = "Not found"
+
+
+class BodyTimeoutError(ServiceError):
+    """The body did not arrive in full within ``EREP_BODY_TIMEOUT_S``."""
+
+    status = 408
+    code = "body-timeout"
+    title = "Request body too slow"
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message, headers={"Connection": "close"})
 
 
 class PayloadTooLargeError(ServiceError):

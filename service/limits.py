@@ -1,17 +1,22 @@
-"""ASGI middleware that refuses request bodies over a size limit with a 413 problem.
+"""ASGI middleware that refuses request bodies over a size limit (413) or too slow (408).
 
 The body is read here, before any route, and handed on to the app in one piece: a body over the
 limit never reaches the JSON parser, whatever its ``Content-Length`` says or omits (chunked
 uploads are counted as they arrive). Bodies up to the limit are buffered, which bounds memory per
-request by the limit.
+request by the limit. A body that has not arrived in full ``timeout_s`` after the headers
+(``EREP_BODY_TIMEOUT_S``) is answered 408 ``body-timeout`` and its connection closed: a stalled or
+trickling upload cannot hold a planner's place (``service.admission`` admits ``POST /plan`` from
+its headers) or a connection for longer.
 """
 
 from __future__ import annotations
 
+import anyio
 from starlette.datastructures import Headers
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from service.api.problems import problem_response
+from service.errors import BodyTimeoutError, PayloadTooLargeError, ServiceError
 
 __all__ = ["BodyLimitMiddleware"]
 
@@ -21,58 +26,81 @@ _DRAIN_BYTES = 8 << 20
 
 
 class BodyLimitMiddleware:
-    """Answer 413 ``payload-too-large`` to any HTTP request whose body exceeds ``max_bytes``."""
+    """Answer 413 ``payload-too-large`` to any HTTP request whose body exceeds ``max_bytes``, and
+    408 ``body-timeout`` to one whose body is not in within ``timeout_s``."""
 
-    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+    def __init__(self, app: ASGIApp, max_bytes: int, timeout_s: float = 10.0) -> None:
         self.app = app
         self.max_bytes = max_bytes
+        self.timeout_s = timeout_s
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http" or scope["method"] in ("GET", "HEAD", "OPTIONS"):
             await self.app(scope, receive, send)
             return
-        declared = Headers(scope=scope).get("content-length")
-        if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
-            if int(declared) <= self.max_bytes + _DRAIN_BYTES:
-                await _drain(receive, int(declared))
-            await self._refuse(scope, receive, send, f"{declared} bytes declared")
+        try:
+            with anyio.fail_after(self.timeout_s):
+                body = await self._read(scope, receive)
+        except TimeoutError:
+            body = BodyTimeoutError(
+                f"the request body did not arrive in full within {self.timeout_s:g} s "
+                "(EREP_BODY_TIMEOUT_S)"
+            )
+        if body is None:  # the client went away
             return
-        chunks: list[bytes] = []
-        size = 0
-        while True:
-            message = await receive()
-            if message["type"] == "http.disconnect":
-                return
-            body = message.get("body", b"")
-            size += len(body)
-            if size > self.max_bytes:
-                if message.get("more_body", False):
-                    await _drain(receive, _DRAIN_BYTES)
-                await self._refuse(scope, receive, send, f"more than {self.max_bytes} bytes sent")
-                return
-            chunks.append(body)
-            if not message.get("more_body", False):
-                break
+        if isinstance(body, ServiceError):
+            await self._refuse(scope, receive, send, body)
+            return
         replayed = False
 
         async def replay() -> Message:
             nonlocal replayed
             if not replayed:
                 replayed = True
-                return {"type": "http.request", "body": b"".join(chunks), "more_body": False}
+                return {"type": "http.request", "body": body, "more_body": False}
             return await receive()
 
         await self.app(scope, replay, send)
 
-    async def _refuse(self, scope: Scope, receive: Receive, send: Send, what: str) -> None:
-        response = problem_response(
-            413,
-            "payload-too-large",
-            "Request body too large",
+    async def _read(self, scope: Scope, receive: Receive) -> bytes | ServiceError | None:
+        """The whole body; the refusal when it is too large; None when the client left."""
+        declared = Headers(scope=scope).get("content-length")
+        if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
+            if int(declared) <= self.max_bytes + _DRAIN_BYTES:
+                await _drain(receive, int(declared))
+            return self._too_large(f"{declared} bytes declared")
+        chunks: list[bytes] = []
+        size = 0
+        while True:
+            message = await receive()
+            if message["type"] == "http.disconnect":
+                return None
+            chunk = message.get("body", b"")
+            size += len(chunk)
+            if size > self.max_bytes:
+                if message.get("more_body", False):
+                    await _drain(receive, _DRAIN_BYTES)
+                return self._too_large(f"more than {self.max_bytes} bytes sent")
+            chunks.append(chunk)
+            if not message.get("more_body", False):
+                return b"".join(chunks)
+
+    def _too_large(self, what: str) -> PayloadTooLargeError:
+        return PayloadTooLargeError(
             f"the body is larger than the limit of {self.max_bytes} bytes ({what}); "
             "EREP_MAX_BODY_BYTES sets the limit",
-            instance=scope.get("path"),
             headers={"Connection": "close"},
+        )
+
+    @staticmethod
+    async def _refuse(scope: Scope, receive: Receive, send: Send, error: ServiceError) -> None:
+        response = problem_response(
+            error.status,
+            error.code,
+            error.title,
+            error.detail,
+            instance=scope.get("path"),
+            headers=error.headers,
         )
         await response(scope, receive, send)
 

@@ -255,7 +255,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.plan_bus = None
     app.state.bus_error = None
     install_error_handlers(app)
-    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(
+        BodyLimitMiddleware, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s
+    )
     app.add_middleware(AdmissionMiddleware)  # outermost: refuses before any body is read
     for module in (plans, mission, plot, networks, uavs, enrolment, station, console, health):
         app.include_router(module.router)

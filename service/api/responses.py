@@ -30,6 +30,8 @@ _DESCRIPTIONS: dict[int, str] = {
     401: "Missing or invalid bearer token (`unauthorized`); see `WWW-Authenticate`",
     404: "No such plan, network or enrolled UAV (`not-found`)",
     409: "The network has EREP_MAX_UAVS_PER_NETWORK enrolled UAVs (`too-many-uavs`)",
+    408: "Body not in full within EREP_BODY_TIMEOUT_S of the headers (`body-timeout`); the "
+    "connection is closed",
     413: "Body larger than EREP_MAX_BODY_BYTES (`payload-too-large`)",
     415: "Body not sent as application/json (`unsupported-media-type`)",
     422: "Invalid request (`invalid-request`, with field errors), demand above the fair share "

@@ -108,6 +108,11 @@ class Settings(BaseSettings):
     max_body_bytes: Annotated[int, Field(ge=1024, le=1 << 30)] = Field(
         1 << 20, description="Largest request body accepted; larger gets 413 [bytes]"
     )
+    body_timeout_s: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] = Field(
+        10.0,
+        description="A request body not in full within this after its headers gets 408 "
+        "`body-timeout` (a stalled upload cannot hold a planner's place) [s]",
+    )
     max_faps: Annotated[int, Field(ge=1, le=10_000)] = Field(
         256, description="Most FAPs in one plan request; more gets 422"
     )

@@ -7,6 +7,7 @@ although a refused request was never read and is safe to send again.
 
 from __future__ import annotations
 
+import json
 import socket
 import threading
 import time
@@ -145,3 +146,37 @@ def test_other_503s_are_not_retried(one_place: Station) -> None:
     assert (info.value.status, info.value.problem_code) == (503, "store-unavailable")
     assert not isinstance(info.value, StationBusyError)
     assert sent == ["/plan"]
+
+
+def test_a_stalled_body_is_408_and_frees_its_place(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    """Before: a request with the token that sent its headers and never all of its body held a
+    planner's place (and a connection) for as long as it liked."""
+    env = {
+        "EREP_API_TOKEN": TOKEN,
+        "EREP_ZENOH_ENABLED": "false",
+        "EREP_PLAN_WORKERS": "1",
+        "EREP_MAX_CONCURRENT_PLANS": "1",
+        "EREP_MAX_QUEUED_PLANS": "0",
+        "EREP_BODY_TIMEOUT_S": "1",
+    }
+    with Station(tmp_path_factory.mktemp("stall"), env=env) as station:
+        holder = Holder(station, "stalled")
+        answer = b""
+        while b"\r\n\r\n" not in answer or not answer.rstrip().endswith(b"}"):
+            chunk = holder.sock.recv(65536)  # the station answers, and closes, by itself
+            if not chunk:
+                break
+            answer += chunk
+        holder.sock.close()
+        head, _, body = answer.partition(b"\r\n\r\n")
+        assert head.startswith(b"HTTP/1.1 408"), answer[:300]
+        assert b"connection: close" in head.lower()
+        problem = json.loads(body)
+        assert problem["type"] == "urn:erep:problem:body-timeout"
+        assert "EREP_BODY_TIMEOUT_S" in problem["detail"]
+        with httpx.Client(base_url=station.url, timeout=10) as http:
+            after = http.post("/plan", json=vec_a("after-stall"), headers=AUTH)
+            assert after.status_code == 201, after.text  # the place is free again
+            assert http.get("/networks/stalled/plans", headers=AUTH).status_code == 404

@@ -124,7 +124,7 @@ def test_errors_are_documented_as_problem_json(doc):
                     )
     assert "HTTPValidationError" not in doc["components"]["schemas"]
     post = doc["paths"]["/plan"]["post"]
-    assert set(post["responses"]) == {"200", "201", "401", "413", "415", "422", "503"}
+    assert set(post["responses"]) == {"200", "201", "401", "408", "413", "415", "422", "503"}
     examples = post["responses"]["422"]["content"]["application/problem+json"]["examples"]
     assert {e["value"]["type"] for e in examples.values()} == {
         "urn:erep:problem:invalid-request",

@@ -36,7 +36,7 @@ UavId = Annotated[
     summary="Enrol a UAV (or change its key)",
     responses={
         201: {"model": EnrolledUav, "description": "Enrolled for the first time"},
-        **problems(401, 409, 413, 415, 422, 503),
+        **problems(401, 408, 409, 413, 415, 422, 503),
     },
 )
 async def enrol_uav(

@@ -50,7 +50,7 @@ PlanId = Annotated[UUID, Path(description="The plan_id of a stored plan")]
                 }
             }
         },
-        **problems(401, 413, 415, 422, 503),
+        **problems(401, 408, 413, 415, 422, 503),
     },
 )
 async def create_plan(
