@@ -20,6 +20,7 @@ place before the request's body is even read (``service.admission`` on ``POST /p
 
 from __future__ import annotations
 
+import gc
 import logging
 import os
 from pathlib import Path
@@ -69,6 +70,8 @@ def _warm() -> int:
 def _plan_in_worker(request: PlanRequest) -> tuple[int, Plan]:
     """The plan, and the worker process that made it."""
     _lower_priority()
+    if gc.get_freeze_count() == 0:  # a worker anyio started by itself, without ``_warm``
+        freeze_start_up_objects()
     return os.getpid(), plan(request)
 
 
