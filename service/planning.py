@@ -245,4 +245,6 @@ class Planner:
             timeouts=self._timeouts,
             workers_replaced=self._replaced,
             refused_busy=self._refused,
+            pending=self._pending,
+            max_queued=self.max_queued,
         )

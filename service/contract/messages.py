@@ -448,6 +448,12 @@ class PlannerStatus(_Body):
     timeouts: int = Field(ge=0, description="Plans stopped for taking too long")
     workers_replaced: int = Field(ge=0, description="Worker processes killed and replaced")
     refused_busy: int = Field(0, ge=0, description="Requests refused: EREP_MAX_QUEUED_PLANS waited")
+    pending: int = Field(
+        0, ge=0, description="Requests admitted and not answered yet: planning or waiting"
+    )
+    max_queued: int | None = Field(
+        None, ge=0, description="EREP_MAX_QUEUED_PLANS: most requests waiting (null: no bound)"
+    )
 
 
 class Readiness(_Body):

@@ -87,9 +87,11 @@ def test_a_refusal_is_a_fast_problem_with_retry_after_and_stores_nothing(
         assert problem["type"] == "urn:erep:problem:planner-busy"
         assert "EREP_MAX_QUEUED_PLANS=0" in problem["detail"]
         assert ready["planner"]["refused_busy"] >= 2  # the probe and this one
+        assert (ready["planner"]["pending"], ready["planner"]["max_queued"]) == (1, 0)
         assert http.get("/networks/busy-refused/plans", headers=AUTH).status_code == 404
         answer = holder.release()  # the held request itself is answered as usual
         assert answer.startswith(b"HTTP/1.1 201"), answer[:200]
+        assert http.get("/readyz").json()["planner"]["pending"] == 0
         versions = http.get("/networks/busy-plain/plans", headers=AUTH).json()
         assert [v["version"] for v in versions["items"]] == [1]
 
