@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any
 
@@ -14,6 +15,8 @@ __all__ = ["non_finite_fields"]
 
 def non_finite_fields(value: Any, loc: tuple[str | int, ...] = ()) -> list[tuple[str | int, ...]]:
     """Locations of the NaN and infinite numbers in a model dump (dicts, lists and floats)."""
+    if not loc and _all_finite(value):
+        return []  # the common case, found at C speed; the walk below only names the bad ones
     if isinstance(value, float):
         return [] if math.isfinite(value) else [loc]
     if isinstance(value, dict):
@@ -21,3 +24,12 @@ def non_finite_fields(value: Any, loc: tuple[str | int, ...] = ()) -> list[tuple
     if isinstance(value, list | tuple):
         return [bad for i, v in enumerate(value) for bad in non_finite_fields(v, (*loc, i))]
     return []
+
+
+def _all_finite(value: Any) -> bool:
+    """Whether a dump holds no NaN or infinity: ``json.dumps`` refuses exactly those floats."""
+    try:
+        json.dumps(value, allow_nan=False, default=str)
+    except ValueError:
+        return False
+    return True
