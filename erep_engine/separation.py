@@ -9,6 +9,7 @@ close, the hover point is the nearest point of the feasible volume that keeps th
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -314,38 +315,20 @@ class _Search:
         rhs = -(self.h[edge_x] - self.a[edge_x] * self.h[edge_i])
         nn2 = np.sum(normal * normal, axis=1)
         good = nn2 > 1e-24
-        edge_i, edge_x, normal, rhs, nn2 = (
-            edge_i[good],
-            edge_x[good],
-            normal[good],
-            rhs[good],
-            nn2[good],
-        )
+        edge_i, edge_x, normal, rhs, nn2 = _kept(good, edge_i, edge_x, normal, rhs, nn2)
         c = self.seps[edge_i]
         offset = (rhs - np.sum(normal * c, axis=1)) / nn2
         centre = c + offset[:, None] * normal  # the circle's centre
         rho2 = s * s - offset * offset * nn2
         good = rho2 >= -(s * s) * 1e-12
-        edge_i, edge_x, normal, rhs, nn2, centre = (
-            edge_i[good],
-            edge_x[good],
-            normal[good],
-            rhs[good],
-            nn2[good],
-            centre[good],
+        edge_i, edge_x, normal, rhs, nn2, centre = _kept(
+            good, edge_i, edge_x, normal, rhs, nn2, centre
         )
         rho = np.sqrt(np.maximum(rho2[good], 0.0))
         unit = normal / np.sqrt(nn2)[:, None]
         good = self._useful(centre, rho, unit)
-        edge_i, edge_x, normal, rhs, nn2, centre, rho, unit = (
-            edge_i[good],
-            edge_x[good],
-            normal[good],
-            rhs[good],
-            nn2[good],
-            centre[good],
-            rho[good],
-            unit[good],
+        edge_i, edge_x, normal, rhs, nn2, centre, rho, unit = _kept(
+            good, edge_i, edge_x, normal, rhs, nn2, centre, rho, unit
         )
         foot = (rhs / nn2)[:, None] * normal  # the point projected on the circle's plane
         v = foot - centre
@@ -470,6 +453,11 @@ class _Search:
         base, direction, b = base[meet], direction[meet], b[meet, None]
         points = np.concatenate([base + (-b + root) * direction, base + (-b - root) * direction])
         return points, np.linalg.norm(points, axis=1)
+
+
+def _kept(mask: npt.NDArray[np.bool_], *arrays: npt.NDArray[Any]) -> tuple[npt.NDArray[Any], ...]:
+    """Each of ``arrays`` (parallel along their first axis) where ``mask`` holds."""
+    return tuple(a[mask] for a in arrays)
 
 
 def _member(
