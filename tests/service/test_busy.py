@@ -24,18 +24,20 @@ from tests.service.contract import TOKEN, vec_a
 
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
 
+#: A station with one planner place and no queue (and a short SQLite lock wait).
+ONE_PLACE = {
+    "EREP_API_TOKEN": TOKEN,
+    "EREP_ZENOH_ENABLED": "false",
+    "EREP_PLAN_WORKERS": "1",
+    "EREP_MAX_CONCURRENT_PLANS": "1",
+    "EREP_MAX_QUEUED_PLANS": "0",
+    "EREP_STORE_BUSY_TIMEOUT_MS": "200",
+}
+
 
 @pytest.fixture(scope="module")
 def one_place(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Station]:
-    env = {
-        "EREP_API_TOKEN": TOKEN,
-        "EREP_ZENOH_ENABLED": "false",
-        "EREP_PLAN_WORKERS": "1",
-        "EREP_MAX_CONCURRENT_PLANS": "1",
-        "EREP_MAX_QUEUED_PLANS": "0",
-        "EREP_STORE_BUSY_TIMEOUT_MS": "200",
-    }
-    with Station(tmp_path_factory.mktemp("one-place"), env=env) as station:
+    with Station(tmp_path_factory.mktemp("one-place"), env=ONE_PLACE) as station:
         yield station
 
 
@@ -155,14 +157,7 @@ def test_a_stalled_body_is_408_and_frees_its_place(
 ) -> None:
     """Before: a request with the token that sent its headers and never all of its body held a
     planner's place (and a connection) for as long as it liked."""
-    env = {
-        "EREP_API_TOKEN": TOKEN,
-        "EREP_ZENOH_ENABLED": "false",
-        "EREP_PLAN_WORKERS": "1",
-        "EREP_MAX_CONCURRENT_PLANS": "1",
-        "EREP_MAX_QUEUED_PLANS": "0",
-        "EREP_BODY_TIMEOUT_S": "1",
-    }
+    env = {**ONE_PLACE, "EREP_BODY_TIMEOUT_S": "1"}
     with Station(tmp_path_factory.mktemp("stall"), env=env) as station:
         holder = Holder(station, "stalled")
         answer = b""
