@@ -15,7 +15,7 @@ from fastapi.security.utils import get_authorization_scheme_param
 from starlette.datastructures import Headers
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from service.api.problems import problem_response
+from service.api.problems import service_error_response
 from service.auth import token_matches
 from service.errors import PlannerBusyError
 from service.planning import Admission, Planner
@@ -51,15 +51,7 @@ class AdmissionMiddleware:
         try:
             admission = planner.admit()
         except PlannerBusyError as busy:
-            response = problem_response(
-                busy.status,
-                busy.code,
-                busy.title,
-                f"{busy.detail}; {busy.hint}",
-                instance=scope.get("path"),
-                headers=busy.headers,
-            )
-            await response(scope, receive, send)
+            await service_error_response(busy, scope.get("path"))(scope, receive, send)
             return
         scope[ADMISSION_SCOPE_KEY] = admission
         try:

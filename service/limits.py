@@ -15,7 +15,7 @@ import anyio
 from starlette.datastructures import Headers
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from service.api.problems import problem_response
+from service.api.problems import service_error_response
 from service.errors import BodyTimeoutError, PayloadTooLargeError, ServiceError
 
 __all__ = ["BodyLimitMiddleware"]
@@ -49,7 +49,7 @@ class BodyLimitMiddleware:
         if body is None:  # the client went away
             return
         if isinstance(body, ServiceError):
-            await self._refuse(scope, receive, send, body)
+            await service_error_response(body, scope.get("path"))(scope, receive, send)
             return
         replayed = False
 
@@ -91,18 +91,6 @@ class BodyLimitMiddleware:
             "EREP_MAX_BODY_BYTES sets the limit",
             headers={"Connection": "close"},
         )
-
-    @staticmethod
-    async def _refuse(scope: Scope, receive: Receive, send: Send, error: ServiceError) -> None:
-        response = problem_response(
-            error.status,
-            error.code,
-            error.title,
-            error.detail,
-            instance=scope.get("path"),
-            headers=error.headers,
-        )
-        await response(scope, receive, send)
 
 
 async def _drain(receive: Receive, budget: int) -> None:

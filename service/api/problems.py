@@ -29,7 +29,12 @@ from service.auth import check_write_token
 from service.contract import problem_type
 from service.errors import ServiceError, UnauthorizedError
 
-__all__ = ["PROBLEM_MEDIA_TYPE", "install_error_handlers", "problem_response"]
+__all__ = [
+    "PROBLEM_MEDIA_TYPE",
+    "install_error_handlers",
+    "problem_response",
+    "service_error_response",
+]
 
 log = logging.getLogger(__name__)
 
@@ -138,20 +143,27 @@ async def _on_engine_error(request: Request, exc: Exception) -> Response:
     )
 
 
-async def _on_service_error(request: Request, exc: Exception) -> Response:
-    assert isinstance(exc, ServiceError)
-    if exc.status >= 500:
-        log.error("%s on %s %s: %s", exc.code, request.method, request.url.path, exc.detail)
+def service_error_response(exc: ServiceError, instance: str | None) -> Response:
+    """The problem of a ``ServiceError``: its status, code, title, detail (and hint), field
+    errors and headers. The handler below and the ASGI middlewares that refuse before any route
+    (``service.admission``, ``service.limits``) all answer with it."""
     detail = f"{exc.detail}; {exc.hint}" if exc.hint else exc.detail
     return problem_response(
         exc.status,
         exc.code,
         exc.title,
         detail,
-        instance=_instance(request),
+        instance=instance,
         errors=exc.errors,
         headers=exc.headers,
     )
+
+
+async def _on_service_error(request: Request, exc: Exception) -> Response:
+    assert isinstance(exc, ServiceError)
+    if exc.status >= 500:
+        log.error("%s on %s %s: %s", exc.code, request.method, request.url.path, exc.detail)
+    return service_error_response(exc, _instance(request))
 
 
 #: FastAPI's detail when the body cannot be decoded at all (not UTF-8, integers of more than
