@@ -308,13 +308,12 @@ class PlanBus:
         plan's JSON when the caller already has it, is sent as it is.
         """
         try:
-            if payload is None:
-                payload = stored.model_dump_json()
+            data = (payload if payload is not None else stored.model_dump_json()).encode()
             with self._lock:
                 known = self._cache.get(stored.network_id)
                 if known is None or stored.version >= known.version:
                     self._cache[stored.network_id] = _Latest(
-                        stored.network_id, stored.version, payload.encode()
+                        stored.network_id, stored.version, data
                     )
             self._notify("plan", stored)
             if self._session is None:
@@ -325,7 +324,7 @@ class PlanBus:
                     stored.network_id,
                 )
                 return
-            self._queue.put_nowait((stored, payload))
+            self._queue.put_nowait((stored, data))
         except queue.Full:
             self._count_failure("publish queue full")
             log.error(
@@ -341,9 +340,8 @@ class PlanBus:
             if item is _STOP:
                 return
             assert isinstance(item, tuple)
-            item, payload = item
+            item, data = item  # the bytes the cache holds too: signed and sent as they are
             key = plan_key(item.network_id)
-            data = (payload if payload is not None else item.model_dump_json()).encode()
             try:
                 session.put(
                     key,
