@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Self
 
 import numpy as np
 import numpy.typing as npt
@@ -182,16 +182,16 @@ class FapIn(_Input):
 TxDbm = Annotated[float, Field(ge=-100, le=60, allow_inf_nan=False)]
 
 
-class MinFeasibleTxPower(_Input):
-    """Raise every FAP's transmit power from ``start_dbm`` by ``step_db`` until the spheres meet."""
+class _PowerLadder(_Input):
+    """Transmit powers from ``start_dbm`` in ``step_db`` steps up to ``max_dbm``."""
 
-    policy: Literal["min_feasible"] = "min_feasible"
+    policy: str
     start_dbm: TxDbm = 0.0
     step_db: Annotated[float, Field(ge=0.01, le=60, allow_inf_nan=False)] = 1.0
     max_dbm: TxDbm = 20.0
 
     @model_validator(mode="after")
-    def _ordered(self) -> MinFeasibleTxPower:
+    def _ordered(self) -> Self:
         if self.start_dbm > self.max_dbm:
             raise ValueError(
                 f"start_dbm {self.start_dbm} is above max_dbm {self.max_dbm}; "
@@ -200,23 +200,17 @@ class MinFeasibleTxPower(_Input):
         return self
 
 
-class MaxEnduranceTxPower(_Input):
+class MinFeasibleTxPower(_PowerLadder):
+    """Raise every FAP's transmit power from ``start_dbm`` by ``step_db`` until the spheres meet."""
+
+    policy: Literal["min_feasible"] = "min_feasible"
+
+
+class MaxEnduranceTxPower(_PowerLadder):
     """Plan every power from the minimum feasible one (searched as ``min_feasible`` does) up to
     ``max_dbm`` in ``step_db`` steps; the highest gain wins (ties: the lower power)."""
 
     policy: Literal["max_endurance"] = "max_endurance"
-    start_dbm: Finite = 0.0
-    step_db: Annotated[float, Field(gt=0, le=60, allow_inf_nan=False)] = 1.0
-    max_dbm: Finite = 20.0
-
-    @model_validator(mode="after")
-    def _ordered(self) -> MaxEnduranceTxPower:
-        if self.start_dbm > self.max_dbm:
-            raise ValueError(
-                f"start_dbm {self.start_dbm} is above max_dbm {self.max_dbm}; "
-                "start_dbm <= max_dbm is allowed"
-            )
-        return self
 
 
 class FixedTxPower(_Input):

@@ -89,6 +89,16 @@ def _base() -> dict[str, Any]:
             ),
             "max_dbm",
         ),
+        # before: max_endurance had none of min_feasible's bounds, and a ladder of 1e-9 dB
+        # steps over +-1e300 dBm validated and then planned for ever
+        (
+            lambda r: r["options"].update(tx_power={"policy": "max_endurance", "step_db": 1e-9}),
+            "step_db",
+        ),
+        (
+            lambda r: r["options"].update(tx_power={"policy": "max_endurance", "max_dbm": 1e300}),
+            "max_dbm",
+        ),
         (lambda r: r["faps"][0].update(id=""), "id"),
         (lambda r: r.update(extra=1), "Extra inputs"),
     ],
