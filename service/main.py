@@ -39,7 +39,7 @@ from service.api.routes import (
 from service.contract.signing import KeyFileError, fingerprint, load_or_create_private_key
 from service.core.config import Settings, is_loopback
 from service.enrolment import UavKeys
-from service.errors import InsecureTransportError, StationStartError
+from service.errors import BusConfigError, InsecureTransportError, StationStartError
 from service.fleet import Fleet
 from service.heap import freeze_start_up_objects
 from service.limits import BodyLimitMiddleware
@@ -153,6 +153,12 @@ def open_bus(
     bus = PlanBus.from_settings(
         settings, latest=None if store is None else store.latest, signer=signer, fleet=fleet
     )
+    try:  # before the transport check: without the file, ``listen`` would be Zenoh's default
+        bus.check_config()
+    except BusConfigError as exc:
+        raise StationStartError(
+            f"{exc}; fix the file, or unset EREP_ZENOH_CONFIG_FILE to use the EREP_ZENOH_* settings"
+        ) from exc
     check_transport(settings, bus.listen)
     try:
         bus.start()

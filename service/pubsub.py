@@ -221,6 +221,12 @@ class PlanBus:
 
     # -- life cycle ---------------------------------------------------------------------------
 
+    def check_config(self) -> None:
+        """``BusConfigError`` when the settings' config file could not be read (then the bus's
+        config, and so ``listen``, are Zenoh's defaults, not the file's)."""
+        if self._config_error is not None:
+            raise BusConfigError(self._config_error)
+
     def start(self) -> None:
         """Open the session and declare the queryable and the UAV subscribers.
 
@@ -229,8 +235,7 @@ class PlanBus:
         """
         if self._session is not None:
             return
-        if self._config_error is not None:
-            raise BusConfigError(self._config_error)
+        self.check_config()
         session = zenoh.open(self._config)
         try:
             liveliness = session.liveliness()

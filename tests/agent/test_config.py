@@ -74,3 +74,27 @@ def test_agent_settings_refuse_nonsense() -> None:
         AgentSettings(network_id="n", uav_id="u", battery_wh=0)
     with pytest.raises(ValueError, match="no station key"):
         AgentSettings(network_id="n", uav_id="u")
+
+
+def test_erep_serve_names_an_unreadable_config_file(tmp_path: Path) -> None:
+    """Before: the file's error was deferred and the station refused to start for another
+    reason, naming Zenoh's default endpoint tcp/[::]:0 that nobody had configured."""
+    import os
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.json5"
+    bad.write_text("{ this is not json5")
+    env = {**os.environ, "EREP_DATA_DIR": str(tmp_path / "d"), "EREP_ZENOH_CONFIG_FILE": str(bad)}
+    env.pop("EREP_API_TOKEN", None)
+    done = subprocess.run(
+        [sys.executable, "-c", "from clients.cli import main; raise SystemExit(main())", "serve"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 1, done.stderr
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"erep serve: zenoh config file {bad}"), last
+    assert "EREP_ZENOH_CONFIG_FILE" in last and "[::]" not in last
