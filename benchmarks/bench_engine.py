@@ -1,8 +1,8 @@
 """Engine speed: one plan on seeded random scenarios (N = 2, 5, 10, 20), by geometry and policy.
 
 Scenarios are the study's (``erep_engine.study``, seed 2026): FAPs uniform in 50 x 50 x 20 m,
-500 Mbit/s shared equally, minimum feasible power. Times are per ``plan()`` call, after one
-warm-up call; infeasible scenarios are timed too (they cost the power search only) but the
+500 Mbit/s shared equally, minimum feasible power. Times are per ``plan()`` call on a
+validated ``PlanRequest`` (the request's validation is not timed), after one warm-up call; infeasible scenarios are timed too (they cost the power search only) but the
 figures for feasible ones are reported apart. Also: grid mode at 1 m on the two test vectors.
 Policies (exact geometry): ``default`` (manoeuvre model, auto loop, minimum power),
 ``article`` (the article's model and loop: what the first engine planned), ``max_endurance``
@@ -20,7 +20,7 @@ import numpy as np
 
 from erep_engine import InfeasibleError, plan
 from erep_engine.schema import PlanRequest
-from erep_engine.study import StudyConfig, generate_scenarios
+from erep_engine.study import Scenario, StudyConfig, generate_scenarios
 from tests.scenarios import VECTORS, vector_request
 
 SCENARIOS_PER_N = 60
@@ -39,7 +39,9 @@ def _stats(samples: list[float]) -> dict[str, float]:
     }
 
 
-def _time(request: Any) -> tuple[float, bool]:
+def _time(body: Any) -> tuple[float, bool]:
+    """Best of ``REPEATS`` runs of the engine on ``body``, validated once outside the timer."""
+    request = PlanRequest.model_validate(body)
     best = float("inf")
     feasible = True
     for _ in range(REPEATS):
@@ -66,12 +68,11 @@ def _with(request: PlanRequest, overrides: dict[str, Any]) -> dict[str, Any]:
     return body
 
 
-def _per_n(config: StudyConfig, overrides: dict[str, Any]) -> dict[str, Any]:
+def _per_n(scenarios: list[Scenario], overrides: dict[str, Any]) -> dict[str, Any]:
     per_n: dict[str, Any] = {}
-    for n in config.fap_counts:
-        scenarios = [s for s in generate_scenarios(config) if s.n_faps == n]
+    for n in sorted({s.n_faps for s in scenarios}):
         every, feasible = [], []
-        for scenario in scenarios:
+        for scenario in (s for s in scenarios if s.n_faps == n):
             seconds, ok = _time(_with(scenario.request, overrides))
             every.append(seconds)
             if ok:
@@ -90,10 +91,12 @@ def run() -> dict[str, Any]:
             seed=2026,
             geometry=geometry,
         )
-        figures[geometry] = _per_n(config, {})
-        if geometry == "exact":
+        scenarios = generate_scenarios(config)
+        figures[geometry] = _per_n(scenarios, {})
+        if geometry == "exact":  # the default policy is the exact series itself
             figures["policies"] = {
-                name: _per_n(config, overrides) for name, overrides in POLICIES.items()
+                name: figures["exact"] if not overrides else _per_n(scenarios, overrides)
+                for name, overrides in POLICIES.items()
             }
     vectors = {}
     for vector in VECTORS:
