@@ -13,16 +13,25 @@ from pydantic import BaseModel
 from service.contract import Problem
 from service.errors import NotFoundError
 
-__all__ = ["problems", "stored_or_404"]
+__all__ = ["problems", "stored_model_or_404", "stored_or_404"]
 
 _K = TypeVar("_K")
 
 
-async def stored_or_404(read: Callable[[_K], BaseModel | None], key: _K, missing: str) -> Response:
-    """``read(key)`` from the store (off the event loop) as JSON, or 404 with ``missing``."""
+_M = TypeVar("_M", bound=BaseModel)
+
+
+async def stored_model_or_404(read: Callable[[_K], _M | None], key: _K, missing: str) -> _M:
+    """``read(key)`` from the store (off the event loop), or 404 with ``missing``."""
     found = await anyio.to_thread.run_sync(read, key)
     if found is None:
         raise NotFoundError(missing)
+    return found
+
+
+async def stored_or_404(read: Callable[[_K], BaseModel | None], key: _K, missing: str) -> Response:
+    """``read(key)`` from the store (off the event loop) as JSON, or 404 with ``missing``."""
+    found = await stored_model_or_404(read, key, missing)
     return Response(found.model_dump_json(), media_type="application/json")
 
 

@@ -6,14 +6,12 @@ import json
 from typing import Annotated, Literal
 from uuid import UUID
 
-import anyio.to_thread
 from fastapi import APIRouter, Path, Query, Response
 
 from erep_engine.mission import geojson, qgc_plan, wpl_text
 from service.api.deps import ReadAccess, StoreDep
-from service.api.responses import problems
+from service.api.responses import problems, stored_model_or_404
 from service.contract import Problem
-from service.errors import NotFoundError
 
 __all__ = ["MISSION_FORMATS", "router"]
 
@@ -71,9 +69,7 @@ async def get_mission(
     """The mission of a plan planned with `options.origin`: take off to the loop's altitude, fly
     the loop at the plan's speeds, repeat it (a jump item), return to launch; altitudes relative
     to home (the origin). A plan without an origin is a 422 `no-origin`."""
-    stored = await anyio.to_thread.run_sync(store.get, plan_id)
-    if stored is None:
-        raise NotFoundError(f"no plan {plan_id}")
+    stored = await stored_model_or_404(store.get, plan_id, f"no plan {plan_id}")
     media_type, suffix = MISSION_FORMATS[format]
     if format == "wpl":
         body = wpl_text(stored, loops)

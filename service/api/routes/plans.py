@@ -22,9 +22,8 @@ from service.api.deps import (
     StoreDep,
     WriteAccess,
 )
-from service.api.responses import problems, stored_or_404
+from service.api.responses import problems, stored_model_or_404, stored_or_404
 from service.contract import PlanUavs, Problem, StoredPlan
-from service.errors import NotFoundError
 
 __all__ = ["router"]
 
@@ -137,7 +136,5 @@ async def get_plan_uavs(
     """Each live UAV of the plan's network (as `GET /networks/{id}/uavs` lists them) and where
     it stands with this version, from its signed acknowledgements: `flying` it, `refused` it
     (with the reason), `behind` (an older version or none yet) or `ahead` (a newer one)."""
-    stored = await anyio.to_thread.run_sync(store.get, plan_id)
-    if stored is None:
-        raise NotFoundError(f"no plan {plan_id}")
+    stored = await stored_model_or_404(store.get, plan_id, f"no plan {plan_id}")
     return PlanUavs.of(stored, bus.uavs(stored.network_id))

@@ -9,8 +9,7 @@ import anyio.to_thread
 from fastapi import APIRouter, Path, Response
 
 from service.api.deps import ReadAccess, StoreDep
-from service.api.responses import problems
-from service.errors import NotFoundError
+from service.api.responses import problems, stored_model_or_404
 from service.plot import PlotFormat, render_plan
 
 __all__ = ["router"]
@@ -23,9 +22,7 @@ _MEDIA: dict[PlotFormat, str] = {"svg": "image/svg+xml", "png": "image/png"}
 
 
 async def _plot(store: StoreDep, plan_id: UUID, fmt: PlotFormat) -> Response:
-    stored = await anyio.to_thread.run_sync(store.get, plan_id)
-    if stored is None:
-        raise NotFoundError(f"no plan {plan_id}")
+    stored = await stored_model_or_404(store.get, plan_id, f"no plan {plan_id}")
     image = await anyio.to_thread.run_sync(render_plan, stored, fmt)
     return Response(image, media_type=_MEDIA[fmt], headers={"Cache-Control": "max-age=3600"})
 
