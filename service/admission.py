@@ -11,13 +11,12 @@ the write token (or any, when the station has none) take a place: one without it
 
 from __future__ import annotations
 
-from fastapi.security.utils import get_authorization_scheme_param
-from starlette.datastructures import Headers
+from starlette.requests import Request
 from starlette.types import ASGIApp, Receive, Scope, Send
 
 from service.api.problems import service_error_response
-from service.auth import token_matches
-from service.errors import PlannerBusyError
+from service.auth import check_write_token
+from service.errors import PlannerBusyError, UnauthorizedError
 from service.planning import Admission, Planner
 
 __all__ = ["ADMISSION_SCOPE_KEY", "AdmissionMiddleware", "admission_of"]
@@ -45,7 +44,7 @@ class AdmissionMiddleware:
             return
         state = scope["app"].state
         planner: Planner | None = getattr(state, "planner", None)
-        if planner is None or not _authorised(scope, state.settings.token()):
+        if planner is None or not await _authorised(scope):
             await self.app(scope, receive, send)  # the route answers (401, 503 not started)
             return
         try:
@@ -66,8 +65,10 @@ def _path(scope: Scope) -> str:
     return path[len(root) :] if root and path.startswith(root) else path
 
 
-def _authorised(scope: Scope, token: str | None) -> bool:
-    if token is None:
-        return True
-    scheme, credentials = get_authorization_scheme_param(Headers(scope=scope).get("authorization"))
-    return scheme.lower() == "bearer" and token_matches(credentials, token)
+async def _authorised(scope: Scope) -> bool:
+    """Whether the request passes the routes' own write check (``service.auth``)."""
+    try:
+        await check_write_token(Request(scope))
+    except UnauthorizedError:
+        return False
+    return True
