@@ -1,13 +1,14 @@
 """Engine speed: one plan on seeded random scenarios (N = 2, 5, 10, 20), by geometry and policy.
 
-Scenarios are the study's (``erep_engine.study``, seed 2026): FAPs uniform in 50 x 50 x 20 m,
-500 Mbit/s shared equally, minimum feasible power. Times are per ``plan()`` call on a
-validated ``PlanRequest`` (the request's validation is not timed), after one warm-up call; infeasible scenarios are timed too (they cost the power search only) but the
-figures for feasible ones are reported apart. Also: grid mode at 1 m on the two test vectors.
-Policies (exact geometry): ``default`` (manoeuvre model, auto loop, minimum power),
-``article`` (the article's model and loop: what the first engine planned), ``max_endurance``
-(every power up to 20 dBm planned, the best kept). Targets: article at N = 20 <= 5 ms median,
-default at N = 20 <= 20 ms, max_endurance at N = 20 <= 100 ms; grid on the test vectors <= 50 ms.
+Scenarios are the study's (``erep_engine.study``, seed 2026): FAPs uniform in 50 x 50 x 20 m, 500
+Mbit/s shared equally, minimum feasible power. Times are per ``plan()`` call on a validated
+``PlanRequest`` (the request's validation is not timed), after one warm-up call; infeasible
+scenarios are timed too (they cost the power search only) but the figures for feasible ones are
+reported apart. Also: grid mode at 1 m on the two test vectors. Policies (exact geometry):
+``default`` (manoeuvre model, auto loop, minimum power), ``article`` (the article's model and loop:
+what the first engine planned), ``max_endurance`` (every power up to 20 dBm planned, the best
+kept). Targets: article at N = 20 <= 5 ms median, default at N = 20 <= 20 ms, max_endurance at N =
+20 <= 100 ms; grid on the test vectors <= 50 ms.
 """
 
 from __future__ import annotations
