@@ -96,7 +96,3 @@ class EventHub:
                 streams.discard(entry)
                 if not streams:
                     self._streams.pop(network_id, None)
-
-    def stream_count(self, network_id: str) -> int:
-        with self._lock:
-            return len(self._streams.get(network_id, ()))

@@ -89,10 +89,6 @@ class UavKeys:
         found = self._keys.get((network_id, uav_id))
         return None if found is None else found[0]
 
-    def get(self, network_id: str, uav_id: str) -> EnrolledUav | None:
-        found = self._keys.get((network_id, uav_id))
-        return None if found is None else found[1]
-
     def count(self, network_id: str) -> int:
         """UAVs enrolled in a network."""
         return sum(1 for net, _ in list(self._keys) if net == network_id)

@@ -9,7 +9,6 @@
     ├── TooManyUavsError               409     ``too-many-uavs`` (EREP_MAX_UAVS_PER_NETWORK)
     ├── PayloadTooLargeError           413     ``payload-too-large``
     ├── UnsupportedMediaTypeError      415     ``unsupported-media-type``
-    ├── InvalidQueryError              422     ``invalid-query`` (a query parameter out of range)
     ├── StoreUnavailableError          503     ``store-unavailable`` (nothing was stored)
     ├── PlannerUnavailableError        503     ``planner-unavailable`` (a worker died)
     │   ├── PlanTimeoutError           503     ``plan-timeout`` (the station's time budget)
@@ -33,7 +32,6 @@ from typing import Any
 __all__ = [
     "BusConfigError",
     "InsecureTransportError",
-    "InvalidQueryError",
     "NotFoundError",
     "PayloadTooLargeError",
     "PlanTimeoutError",
@@ -122,14 +120,6 @@ class TooManyUavsError(ServiceError):
     status = 409
     code = "too-many-uavs"
     title = "Too many UAVs in the network"
-
-
-class InvalidQueryError(ServiceError):
-    """A query or path parameter is out of range (``limit=500``)."""
-
-    status = 422
-    code = "invalid-query"
-    title = "Invalid query parameter"
 
 
 class _UnavailableError(ServiceError):

@@ -97,14 +97,9 @@ class Fleet:
             counts = dict(self._rejected.get(network_id, Counter()))
         return RejectedCounts.model_validate(counts)
 
-    def rejected_total(self) -> int:
-        """Every refused message and token, all networks."""
-        with self._lock:
-            return sum(sum(c.values()) for c in self._rejected.values())
-
     # -- inputs (Zenoh threads) -----------------------------------------------------------------
 
-    def _entry(self, ids: tuple[str, str], key: str, payload: bytes) -> _Uav | None:
+    def _entry(self, ids: tuple[str, str]) -> _Uav | None:
         """The tracked UAV ``ids`` (created if there is room); None, counted, when there is none.
         Called with the lock held."""
         uav = self._uavs.get(ids)
@@ -131,7 +126,7 @@ class Fleet:
             self._reject(ids[0], "unenrolled", key, b"", "liveliness token")
             return
         with self._lock:
-            uav = self._entry(ids, key, b"")
+            uav = self._entry(ids)
             if uav is not None:
                 uav.token = True
                 uav.online_since = datetime.now(UTC)
@@ -155,8 +150,6 @@ class Fleet:
             header = verify(public, att, kind, key, payload)
         except SignatureError as exc:
             reason = "unsigned" if exc.reason == "unsigned" else "forged"
-            if exc.reason == "malformed":
-                reason = "forged"
             self._reject(ids[0], reason, key, payload, str(exc))
             return None
         if header.uav_id != ids[1]:

@@ -237,7 +237,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                     await anyio.to_thread.run_sync(bus.close)
                 app.state.plan_bus = None
         finally:
-            await anyio.to_thread.run_sync(planner.close)
             await anyio.to_thread.run_sync(keys.close)
             await anyio.to_thread.run_sync(store.close)
 
@@ -259,7 +258,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     app.state.plan_bus = None
-    app.state.bus_error = None
     install_error_handlers(app)
     app.add_middleware(
         BodyLimitMiddleware, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s

@@ -148,9 +148,6 @@ class Planner:
         self._pids.update(pids)
         log.info("planner: %d worker processes %s", self.workers, sorted(pids))
 
-    def close(self) -> None:
-        """Nothing to do: anyio stops its idle workers when the event loop closes."""
-
     @property
     def capacity(self) -> int:
         """Plans that run at once (the rest wait)."""

@@ -68,9 +68,8 @@ async def get_live_bus(request: Request) -> PlanBus:
     """The app's ``PlanBus`` with an open session, or 503 ``pubsub-unavailable``."""
     bus = getattr(request.app.state, "plan_bus", None)
     if not isinstance(bus, PlanBus) or bus.session is None:
-        why = getattr(request.app.state, "bus_error", None) or "Zenoh is disabled"
         raise PubSubUnavailableError(
-            f"the station has no Zenoh session ({why}): UAV presence is unknown"
+            "the station has no Zenoh session (Zenoh is disabled): UAV presence is unknown"
         )
     return bus
 

@@ -37,17 +37,14 @@ def test_planner_gives_the_engines_plan_and_errors(workers: int):
     async def scenario() -> None:
         planner = Planner(workers=workers, max_concurrent=4)
         await planner.start()
-        try:
-            async with anyio.create_task_group() as tg:
-                for _ in range(4):
-                    tg.start_soon(planner.plan, _request())
-            assert await planner.plan(_request()) == plan(_request())
-            with pytest.raises(DemandExceedsFairShareError, match="fap-3"):
-                await planner.plan(_request(demand_mbps=300))
-            with pytest.raises(InfeasibleError):
-                await planner.plan(_request(position={"x": 400, "y": 0, "z": 10}))
-        finally:
-            planner.close()
+        async with anyio.create_task_group() as tg:
+            for _ in range(4):
+                tg.start_soon(planner.plan, _request())
+        assert await planner.plan(_request()) == plan(_request())
+        with pytest.raises(DemandExceedsFairShareError, match="fap-3"):
+            await planner.plan(_request(demand_mbps=300))
+        with pytest.raises(InfeasibleError):
+            await planner.plan(_request(position={"x": 400, "y": 0, "z": 10}))
 
     anyio.run(scenario)
 

@@ -35,7 +35,7 @@ async def readyz(request: Request, response: Response, store: StoreDep, bus: Bus
     if not settings.zenoh_enabled:
         bus_status = BusStatus(ok=True, enabled=False)
     elif bus is None:
-        bus_status = BusStatus(ok=False, error=request.app.state.bus_error)
+        bus_status = BusStatus(ok=False)
     else:
         bus_status = bus.status()
     ready = store_status.ok and bus_status.ok
