@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from erep_engine.defaults import MIN_CRUISE_FRACTION
-from erep_engine.manoeuvre import best_cruise_speed, leg_energy, leg_peak_speed
+from erep_engine.manoeuvre import best_cruise_speed, leg_energy, leg_peak_speed, leg_speed_at
 from erep_engine.propulsion import hover_power, min_power_speed, propulsion_power
 from erep_engine.schema import Rotor, UavParams
 from erep_engine.trajectory import TURN_INDICES, loop_energy
@@ -51,8 +51,6 @@ _STRAIGHT_RAD = 1e-6
 
 #: Heading differences below this [deg] are not reported as a crab.
 _CRAB_DEG = 0.1
-
-_ZERO = np.zeros(3)
 
 
 @dataclass(frozen=True)
@@ -288,19 +286,14 @@ def wind_cruise_speeds(
     """
     a = uav.max_accel_mps2
     u = legs.directions
-    w_par = u @ wind
-    w_perp2 = np.maximum(float(wind @ wind) - w_par * w_par, 0.0)
-    v_top = w_par + np.sqrt(np.maximum(uav.max_speed_mps**2 - w_perp2, 0.0))
+    v_top = air_speed_ground_speed(uav.max_speed_mps, u, wind)
     cap = np.minimum(np.sqrt(a * legs.lengths), np.maximum(v_top, 1e-3))  # (n,)
     low = np.minimum(min_speed, cap)
-    frac = np.linspace(1.0 / grid, 1.0, grid)[:, None]
-    if min_speed > 0:
-        frac = np.linspace(0.0, 1.0, grid)[:, None]
+    frac = np.linspace(0.0 if min_speed > 0 else 1.0 / grid, 1.0, grid)[:, None]
     speeds = low + frac * (cap - low)  # (g, n)
     energy, time = leg_energy(legs.lengths, speeds, a, uav, rotor, u, wind)
     lam = float(np.sum(energy[-1]) / np.sum(time[-1]))
     cols = np.arange(u.shape[0])
-    best = np.full(u.shape[0], grid - 1)
     for _ in range(20):
         best = np.argmin(energy - lam * time, axis=0)
         new = float(np.sum(energy[best, cols]) / np.sum(time[best, cols]))
@@ -363,11 +356,8 @@ def fly_polygon_manoeuvre(
     per_leg = np.broadcast_to(np.asarray(cruise, float), legs.lengths.shape)
     energy, time = leg_energy(legs.lengths, per_leg, a, uav, rotor, legs.directions, wind)
     peaks = leg_peak_speed(legs.lengths, per_leg, a)
-    # each point's speed on its leg's profile (leg_speed_at, for every point at once)
-    length = legs.lengths[legs.leg]
-    along = np.clip(legs.offset, 0.0, length)
-    ramp = np.sqrt(2 * a * np.minimum(along, length - along))
-    speeds = np.where(legs.stop, 0.0, np.minimum(ramp, peaks[legs.leg]))
+    along = leg_speed_at(legs.offset, legs.lengths[legs.leg], per_leg[legs.leg], a)
+    speeds = np.where(legs.stop, 0.0, along)
     track = legs.directions[legs.leg]
     return FlownLoop(
         points,

@@ -161,15 +161,19 @@ def leg_peak_speed(length: ArrayLike, v_cruise: ArrayLike, a_max: float) -> Floa
     return peak
 
 
-def leg_speed_at(distance: ArrayLike, length: float, v_cruise: float, a_max: float) -> FloatArray:
-    """Ground speed [m/s] at ``distance`` [m] from the start of a rest-to-rest leg.
+def leg_speed_at(
+    distance: ArrayLike, length: ArrayLike, v_cruise: ArrayLike, a_max: float
+) -> FloatArray:
+    """Ground speed [m/s] at ``distance`` [m] from the start of a rest-to-rest leg of ``length``
+    [m] cruised at ``v_cruise`` [m/s] (all three broadcast).
 
     >>> leg_speed_at([0.0, 1.5, 50.0, 100.0], 100.0, 3.0, 3.0).tolist()
     [0.0, 3.0, 3.0, 0.0]
     """
-    s = np.clip(np.asarray(distance, float), 0.0, length)
-    peak = float(leg_peak_speed(length, v_cruise, a_max))
-    ramp = np.sqrt(2 * a_max * np.minimum(s, length - s))  # v^2 = 2 a s while speeding up
+    length_ = np.asarray(length, float)
+    s = np.clip(np.asarray(distance, float), 0.0, length_)
+    peak = leg_peak_speed(length_, v_cruise, a_max)
+    ramp = np.sqrt(2 * a_max * np.minimum(s, length_ - s))  # v^2 = 2 a s while speeding up
     speed: FloatArray = np.minimum(ramp, peak)
     return speed
 
