@@ -192,6 +192,8 @@ class _Search:
         self.delaunay = _delaunay(self.seps) if self.seps.shape[0] > _ALL_PAIRS_UP_TO else None
         self.ball_c = local
         self.ball_r = np.asarray(radii, dtype=float)
+        # r_i - |c_i|: the radius about the point (the origin here) that ball i holds all round
+        self.ball_reach = self.ball_r - np.linalg.norm(local, axis=1)
         self.box_lo = np.max(local - self.ball_r[:, None], axis=0)  # the volume's bounding box
         self.box_hi = np.min(local + self.ball_r[:, None], axis=0)
         self.box_lo[2] = max(self.box_lo[2], -float(point[2]))
@@ -228,9 +230,7 @@ class _Search:
             return ok
         reach = float(np.max(np.linalg.norm(q, axis=1)))
         # A ball holding the ball of radius reach about the point holds every candidate.
-        tight = np.flatnonzero(
-            self.ball_r - np.linalg.norm(self.ball_c, axis=1) <= reach * (1 + _REL_TOL)
-        )
+        tight = np.flatnonzero(self.ball_reach <= reach * (1 + _REL_TOL))
         rows = np.flatnonzero(ok)
         for start in range(0, tight.size, 256):
             k = tight[start : start + 256]
@@ -294,8 +294,7 @@ class _Search:
         corners = np.array(np.meshgrid(*zip(self.box_lo, self.box_hi, strict=True))).reshape(3, -1)
         farthest = np.max(np.linalg.norm(self.ball_c[:, :, None] - corners[None], axis=1), axis=1)
         near_balls = np.flatnonzero(
-            (self.ball_r - np.linalg.norm(self.ball_c, axis=1) < bound + self.tie)
-            & (farthest >= self.ball_r * (1 - _REL_TOL))
+            (self.ball_reach < bound + self.tie) & (farthest >= self.ball_r * (1 - _REL_TOL))
         )
         for start in range(0, seps.size, 256):
             j = seps[start : start + 256]
@@ -385,7 +384,7 @@ class _Search:
 
         # The balls whose spheres pass nearest the point first: most circles outside the volume
         # are outside one of them, and only the circles left meet the next, larger block.
-        order = np.argsort(self.ball_r - np.linalg.norm(self.ball_c, axis=1))
+        order = np.argsort(self.ball_reach)
         rows = np.flatnonzero(keep)
         start, size = 0, 16
         while start < order.size and rows.size:
@@ -427,8 +426,7 @@ class _Search:
         total = self.a.size
         codes = np.sort(ei.astype(np.int64) * total + ex)
         wanted = x.astype(np.int64) * total + y
-        at = np.minimum(np.searchsorted(codes, wanted), codes.size - 1)
-        keep = (x >= self.m) | (codes[at] == wanted)
+        keep = (x >= self.m) | _member(wanted, codes)
         if self.delaunay is not None:  # three separation spheres: a Delaunay triangle
             three = keep & (y < self.m)
             m = np.int64(self.m)
