@@ -333,14 +333,15 @@ def _continuous_options(
     stadiums = [
         st
         for f in _STADIUM_FRACTIONS
-        for z in (circle.z,)
-        if (st := longest_stadium(centres, radii, sep, z, f * circle.b)) is not None
+        if (st := longest_stadium(centres, radii, sep, circle.z, f * circle.b)) is not None
         and st.straight_m > 0.25 * st.b
         and st.length_m >= options.min_loop_length_m
     ]
     if stadiums:
-        best = min(stadiums, key=lambda st: _stadium_score(st, options))
-        if _stadium_score(best, options) < _stadium_score(circle, options):
+        score, best = min(
+            ((_stadium_score(st, options), st) for st in stadiums), key=lambda pair: pair[0]
+        )
+        if score < _stadium_score(circle, options):
             shapes.append(best)
     return [_curve_option(shape, centres, radii, options, wind) for shape in shapes]
 
@@ -521,7 +522,7 @@ def _plan(req: PlanRequest) -> Plan:
     scale, inner = minimax_scale(centres, unit_ranges)
     needed_dbm = 20 * math.log10(scale) if scale > 0 else -math.inf
 
-    best: tuple[float, _Layout, _Decision] | None = None
+    best: tuple[float, FloatArray, _Layout, _Decision] | None = None
     first_dbm: float | None = None
     reasons: list[tuple[float, str]] = []  # (power tried, why it gave no plan)
     for tx_dbm in _power_steps(options, needed_dbm):
@@ -535,17 +536,16 @@ def _plan(req: PlanRequest) -> Plan:
             continue
         first_dbm = tx_dbm if first_dbm is None else first_dbm
         decision = _decide(found, centres, radii, options)
-        if best is None or _gain(decision) > _gain(best[2]) + 1e-12:
-            best = (tx_dbm, found, decision)
+        if best is None or _gain(decision) > _gain(best[3]) + 1e-12:
+            best = (tx_dbm, radii, found, decision)
         if not isinstance(options.tx_power, MaxEnduranceTxPower):
             break
     if best is None:
         raise _infeasible(ids, centres, unit_ranges, options, needed_dbm, reasons)
-    tx_dbm, layout, decision = best
+    tx_dbm, radii, layout, decision = best
     if isinstance(options.tx_power, FixedTxPower):
         first_dbm = None
-    radii = unit_ranges * 10 ** (tx_dbm / 20)
-    return _assemble(req, targets, tx_dbm, radii, layout, decision, first_dbm)
+    return _assemble(req, centres, targets, tx_dbm, radii, layout, decision, first_dbm)
 
 
 def _gain(decision: _Decision) -> float:
@@ -614,6 +614,7 @@ def _placed(points: FloatArray, origin: GeoPosition | None) -> list[PlanPosition
 
 def _assemble(
     req: PlanRequest,
+    centres: FloatArray,
     targets: list[LinkTarget],
     tx_dbm: float,
     radii: FloatArray,
@@ -645,7 +646,7 @@ def _assemble(
         else hover_power(uav) * BASELINE_HOVER_MINUTES * 60
     )
     origin = options.origin
-    fap_positions = _placed(req.fap_positions(), origin)
+    fap_positions = _placed(centres, origin)
     return Plan(
         network_id=req.network_id,
         geometry=options.geometry,
