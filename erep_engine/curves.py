@@ -321,12 +321,10 @@ def longest_stadium(
     if ends is None:
         return None
     lengths = np.linalg.norm(ends[:directions] - ends[directions:], axis=1)
-    for k in np.argsort(-lengths):
-        shape = Stadium(ends[directions + k].copy(), ends[k].copy(), b, z)
-        if _stadium_fits(shape, centres, radii, separation):
-            return shape
-        break  # the longest does not fit: the caller tries another radius or height
-    return None
+    # the longest only: when it does not fit, the caller tries another radius or height
+    k = int(np.argsort(-lengths)[0])
+    shape = Stadium(ends[directions + k].copy(), ends[k].copy(), b, z)
+    return shape if _stadium_fits(shape, centres, radii, separation) else None
 
 
 def _arc(

@@ -142,7 +142,6 @@ def _best_speeds(
     per_m = power / grid  # energy per metre at each speed
     rows = np.arange(t.shape[0])
     lam = float(np.min(power))
-    best = np.argmin(per_m, axis=1)
     for _ in range(30):
         best = np.argmin(per_m - lam / grid, axis=1)
         time = weight / grid[best]
