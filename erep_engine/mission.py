@@ -41,7 +41,7 @@ import numpy.typing as npt
 from erep_engine.errors import InvalidRequestError, NoOriginError
 from erep_engine.geo import enu_to_geodetic
 from erep_engine.region import discs_at, slice_outline
-from erep_engine.schema import GeoPosition, Plan, Waypoint
+from erep_engine.schema import GeoPosition, Plan, PlanPosition, Waypoint
 
 __all__ = [
     "MAV_CMD",
@@ -110,10 +110,12 @@ def _geo(origin: GeoPosition, points: FloatArray) -> FloatArray:
     return np.column_stack([lat, lon, alt])
 
 
-def _wp_geo(origin: GeoPosition, waypoints: Sequence[Waypoint]) -> FloatArray:
-    if all(w.geo is not None for w in waypoints):
-        return np.array([[w.geo.lat_deg, w.geo.lon_deg, w.geo.alt_m] for w in waypoints if w.geo])
-    return _geo(origin, np.array([[w.x, w.y, w.z] for w in waypoints]))
+def _wp_geo(origin: GeoPosition, points: Sequence[Waypoint] | Sequence[PlanPosition]) -> FloatArray:
+    """(lat, lon, ellipsoidal height) of the plan's points: the WGS84 positions the plan carries,
+    or computed from x, y, z when it lacks them."""
+    if all(w.geo is not None for w in points):
+        return np.array([[w.geo.lat_deg, w.geo.lon_deg, w.geo.alt_m] for w in points if w.geo])
+    return _geo(origin, np.array([[w.x, w.y, w.z] for w in points]))
 
 
 def planned_loops(plan: Plan, reserve: float = MISSION_RESERVE) -> int:
@@ -134,11 +136,11 @@ def planned_loops(plan: Plan, reserve: float = MISSION_RESERVE) -> int:
 def _speed(plan: Plan, waypoints: Sequence[Waypoint], k: int) -> float:
     """The speed towards waypoint ``k``: its own ``speed_mps`` if it has one, else the cruise
     ``leg_speed_mps`` of the leg arriving there (the previous waypoint's), else the plan's."""
-    own = getattr(waypoints[k], "speed_mps", None)
-    if isinstance(own, int | float) and own > 0:
-        return float(own)
-    leg = getattr(waypoints[k - 1], "leg_speed_mps", None) if len(waypoints) > 1 else None
-    return float(leg) if isinstance(leg, int | float) and leg > 0 else plan.speed_mps
+    own = waypoints[k].speed_mps
+    if own > 0:
+        return own
+    leg = waypoints[k - 1].leg_speed_mps if len(waypoints) > 1 else None
+    return leg if leg is not None and leg > 0 else plan.speed_mps
 
 
 def mission_items(plan: Plan, loops: int | None = None) -> list[MissionItem]:
@@ -298,9 +300,7 @@ def geojson(plan: Plan) -> dict[str, Any]:
         "endurance_gain_pct": plan.endurance_gain_pct,
         "tx_power_dbm": plan.tx_power_dbm,
     }
-    gains = getattr(plan, "gains_pct", None)
-    if gains is not None:
-        common["gains_pct"] = gains.model_dump() if hasattr(gains, "model_dump") else gains
+    common["gains_pct"] = plan.gains_pct.model_dump()
     features: list[dict[str, Any]] = []
 
     def feature(kind: str, geometry: dict[str, Any], **props: Any) -> None:
@@ -315,7 +315,7 @@ def geojson(plan: Plan) -> dict[str, Any]:
     for fap in plan.faps:
         if fap.position is None:
             continue
-        where = _geo(origin, np.array([[fap.position.x, fap.position.y, fap.position.z]]))
+        where = _wp_geo(origin, [fap.position])
         feature(
             "fap",
             {"type": "Point", "coordinates": _lonlat(where[0])},
@@ -325,7 +325,7 @@ def geojson(plan: Plan) -> dict[str, Any]:
             range_m=fap.range_m,
         )
     pc = plan.gwp_position
-    where = _geo(origin, np.array([[pc.x, pc.y, pc.z]]))
+    where = _wp_geo(origin, [pc])
     feature("gwp", {"type": "Point", "coordinates": _lonlat(where[0])}, name="Pc")
     loop = _wp_geo(origin, plan.trajectory.waypoints)
     if len(loop) >= 2:
