@@ -8,14 +8,13 @@ pymavlink, MAVProxy and Mission Planner load) or GeoJSON (``erep_engine.mission`
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 from clients.exits import EPILOG, EXIT_BAD_INPUT, EXIT_ERROR, EXIT_OK, CliError
 from clients.files import read_model
-from erep_engine.mission import geojson, qgc_plan, wpl_text
+from erep_engine.mission import MissionFormat, mission_text
 from erep_engine.schema import Plan
 
 __all__ = ["read_plan", "register"]
@@ -31,11 +30,7 @@ def _export(args: argparse.Namespace) -> int:
     loops: int | None = args.loops
     if loops is not None and loops < 1:
         raise CliError(f"--loops {loops}: at least 1 is allowed", EXIT_BAD_INPUT)
-    if args.format == "wpl":
-        text = wpl_text(plan, loops)
-    else:
-        doc: dict[str, Any] = qgc_plan(plan, loops) if args.format == "qgc" else geojson(plan)
-        text = json.dumps(doc, allow_nan=False, indent=2) + "\n"
+    text = mission_text(plan, args.format, loops)
     if args.output == "-":
         sys.stdout.write(text)
         return EXIT_OK
@@ -60,7 +55,7 @@ def register(subparsers: Any) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("plan", metavar="PLAN_JSON", help="plan file, or - for stdin")
-    parser.add_argument("--format", choices=("qgc", "wpl", "geojson"), default="qgc")
+    parser.add_argument("--format", choices=get_args(MissionFormat), default="qgc")
     parser.add_argument(
         "--loops",
         type=int,

@@ -30,10 +30,11 @@ References
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -47,15 +48,20 @@ __all__ = [
     "MAV_CMD",
     "MAV_FRAME",
     "MISSION_RESERVE",
+    "MissionFormat",
     "MissionItem",
     "NoOriginError",
     "geojson",
     "mission_items",
+    "mission_text",
     "planned_loops",
     "qgc_plan",
     "slice_boundary",
     "wpl_text",
 ]
+
+#: The mission file formats ``mission_text`` writes.
+MissionFormat = Literal["qgc", "wpl", "geojson"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -349,3 +355,12 @@ def geojson(plan: Plan) -> dict[str, Any]:
             area_m2=plan.slice_area_m2,
         )
     return {"type": "FeatureCollection", "features": features}
+
+
+def mission_text(plan: Plan, fmt: MissionFormat, loops: int | None = None) -> str:
+    """The mission file of a plan as text, ending with a newline: ``wpl_text``, or the JSON of
+    ``qgc_plan`` or ``geojson`` (indented). ``loops`` as for ``mission_items`` (not GeoJSON)."""
+    if fmt == "wpl":
+        return wpl_text(plan, loops)
+    doc = qgc_plan(plan, loops) if fmt == "qgc" else geojson(plan)
+    return json.dumps(doc, allow_nan=False, indent=2) + "\n"

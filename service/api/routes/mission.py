@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
-from typing import Annotated, Literal
+from typing import Annotated
 from uuid import UUID
 
 from fastapi import APIRouter, Path, Query, Response
 
-from erep_engine.mission import geojson, qgc_plan, wpl_text
+from erep_engine.mission import MissionFormat, mission_text
 from service.api.deps import ReadAccess, StoreDep
 from service.api.responses import problems, stored_model_or_404
 from service.contract import Problem
@@ -17,7 +16,6 @@ __all__ = ["MISSION_FORMATS", "router"]
 
 router = APIRouter(tags=["plans"])
 
-MissionFormat = Literal["qgc", "wpl", "geojson"]
 
 #: Media type and file name suffix of each format.
 MISSION_FORMATS: dict[str, tuple[str, str]] = {
@@ -71,12 +69,7 @@ async def get_mission(
     to home (the origin). A plan without an origin is a 422 `no-origin`."""
     stored = await stored_model_or_404(store.get, plan_id, f"no plan {plan_id}")
     media_type, suffix = MISSION_FORMATS[format]
-    if format == "wpl":
-        body = wpl_text(stored, loops)
-    elif format == "qgc":
-        body = json.dumps(qgc_plan(stored, loops), allow_nan=False, indent=2)
-    else:
-        body = json.dumps(geojson(stored), allow_nan=False)
+    body = mission_text(stored, format, loops)
     name = f"{stored.network_id}-v{stored.version}.{suffix}"
     return Response(
         body,
