@@ -72,8 +72,6 @@ MAX_PLAN_BYTES = 4 << 20
 MAX_SPEED_MPS = 100.0
 #: Most waypoints a flown plan may have.
 MAX_WAYPOINTS = 10_000
-#: A signed plan issued this far in the future is not trusted either [ms] (clock skew).
-_CLOCK_SKEW_MS = 5_000
 
 
 @dataclass(frozen=True)
@@ -217,8 +215,7 @@ class Agent:
             try:
                 header = verify(s.station_key, attachment, "plan", key, payload)
             except SignatureError as exc:
-                reason = "unsigned" if exc.reason == "unsigned" else "forged"
-                self.drops.drop(reason, key, payload, str(exc))
+                self.drops.drop(exc.counted_as, key, payload, str(exc))
                 return False
         try:
             plan = StoredPlan.model_validate_json(payload)
@@ -233,9 +230,10 @@ class Agent:
             if header.version != plan.version:
                 self.drops.drop("forged", key, payload, "signed for another version")
                 return False
-            age_ms = now_ms() - header.issued_ms
-            if age_ms > s.max_plan_age_s * 1000 or age_ms < -_CLOCK_SKEW_MS:
-                self.drops.drop("replayed", key, payload, f"issued {age_ms / 1000:.0f} s ago")
+            now = now_ms()
+            if not header.is_fresh(s.max_plan_age_s, now):
+                age_s = (now - header.issued_ms) / 1000
+                self.drops.drop("replayed", key, payload, f"issued {age_s:.0f} s ago")
                 return False
         held = self.sim.plan
         if held is not None and plan.version <= held.version:

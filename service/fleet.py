@@ -30,7 +30,7 @@ from pydantic import ValidationError
 
 from service.contract import PlanAck, PlanRefusal, RejectedCounts, Telemetry, UavStatus
 from service.contract.drops import DropLog
-from service.contract.signing import SignatureError, SignedKind, now_ms, verify
+from service.contract.signing import SignatureError, SignedKind, verify
 
 __all__ = ["MAX_MESSAGE_BYTES", "Fleet", "KeyLookup"]
 
@@ -43,8 +43,6 @@ KeyLookup = Callable[[str, str], Ed25519PublicKey | None]
 MAX_MESSAGE_BYTES = 16 * 1024
 #: Networks with their own rejection counters; beyond, one shared counter (``"*"``).
 _MAX_NETWORKS = 1024
-#: A signed message issued further in the future than this is not fresh either [ms].
-_CLOCK_SKEW_MS = 5_000
 
 
 @dataclass
@@ -149,14 +147,12 @@ class Fleet:
         try:
             header = verify(public, att, kind, key, payload)
         except SignatureError as exc:
-            reason = "unsigned" if exc.reason == "unsigned" else "forged"
-            self._reject(ids[0], reason, key, payload, str(exc))
+            self._reject(ids[0], exc.counted_as, key, payload, str(exc))
             return None
         if header.uav_id != ids[1]:
             self._reject(ids[0], "forged", key, payload, "signed for another UAV")
             return None
-        now = now_ms()
-        if header.issued_ms < now - self.stale_s * 1000 or header.issued_ms > now + _CLOCK_SKEW_MS:
+        if not header.is_fresh(self.stale_s):
             self._reject(ids[0], "replayed", key, payload, "issued too long ago or in the future")
             return None
         return header.issued_ms

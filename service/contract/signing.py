@@ -43,6 +43,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from service.contract.keys import KEY_ROOT
 
 __all__ = [
+    "CLOCK_SKEW_MS",
     "MAX_ATTACHMENT_BYTES",
     "KeyFileError",
     "SignatureError",
@@ -64,6 +65,9 @@ SignedKind = Literal["plan", "telemetry", "ack"]
 #: An attachment longer than this is not a signature header (it is dropped before parsing).
 MAX_ATTACHMENT_BYTES = 1024
 
+#: How far in the future a signed message's issue time may be (the ends' clocks differ) [ms].
+CLOCK_SKEW_MS = 5_000
+
 _DOMAIN = b"erep-signature-v1\n"
 
 
@@ -74,6 +78,12 @@ class SignatureError(ValueError):
     def __init__(self, reason: str, detail: str) -> None:
         super().__init__(f"{reason}: {detail}")
         self.reason = reason
+
+    @property
+    def counted_as(self) -> Literal["unsigned", "forged"]:
+        """How both ends count the drop: ``unsigned``, or ``forged`` for any signature that does
+        not hold (malformed, an unknown key, a wrong signature)."""
+        return "unsigned" if self.reason == "unsigned" else "forged"
 
 
 class KeyFileError(ValueError):
@@ -94,6 +104,12 @@ class SignatureHeader(BaseModel):
     issued_ms: int = Field(ge=0, le=2**63 - 1, description="Issue time, Unix epoch [ms]")
     key_id: str = Field(max_length=64, description="fingerprint of the signing key")
     signature: str = Field("", max_length=128, description="Ed25519 signature, base64")
+
+    def is_fresh(self, max_age_s: float, now: int | None = None) -> bool:
+        """Issued at most ``max_age_s`` before ``now`` [Unix ms] (default: the current time) and
+        at most ``CLOCK_SKEW_MS`` after it: anything older is a replay."""
+        age_ms = (now_ms() if now is None else now) - self.issued_ms
+        return -CLOCK_SKEW_MS <= age_ms <= max_age_s * 1000
 
     def signed_bytes(self, payload: bytes) -> bytes:
         """What the signature covers: domain tag, header without the signature, payload."""
