@@ -158,8 +158,6 @@ class Agent:
         #: Plans dropped unflown, by reason: unsigned, forged, malformed, other-network,
         #: replayed, not-newer (a repeat of the plan flown is not a drop: see ``repeated``).
         self.drops = DropLog(log)
-        #: Verified plans refused by ``plan_problem`` (and acknowledged as rejected).
-        self.refused = 0
         #: Re-sent copies of the plan flown (the resync query), taken as no news.
         self.repeated = 0
         self._anchor: tuple[float, float, float] | None = None
@@ -177,6 +175,12 @@ class Agent:
         """Plans dropped as not a plan of this network (malformed or another network's)."""
         counts = self.drops.counts
         return counts.get("malformed", 0) + counts.get("other-network", 0)
+
+    @property
+    def refused(self) -> int:
+        """Verified plans refused as unsafe (``plan_problem``, or the simulator could not fly
+        them), each acknowledged as rejected."""
+        return self.drops.counts.get("unsafe", 0)
 
     @property
     def ignored(self) -> int:
@@ -247,14 +251,12 @@ class Agent:
         if problem is not None:
             if self._refused_plan != plan.plan_id:  # refused (and acked) once per plan
                 self._refused_plan = plan.plan_id
-                self.refused += 1
                 self.drops.drop("unsafe", key, payload, problem)
                 self._ack(plan, "rejected", problem)
             return False
         try:
             applied = self.sim.apply(plan)
         except (ArithmeticError, ValueError) as exc:  # a case plan_problem missed: refuse it
-            self.refused += 1
             self.drops.drop("unsafe", key, payload, f"the simulator failed: {exc!r}")
             self._ack(plan, "rejected", f"the flight simulator cannot fly it: {exc!r}"[:300])
             return False
