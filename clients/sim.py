@@ -415,7 +415,6 @@ def _track_of(
     last = 0.0 if path.stop[-1] else max(v0[-1] + a[-1] * h[-1], 0.0)
     v_end = np.append(v0[1:], last)
     s_knots = np.asarray(path.s)
-    seg_of = np.clip(np.searchsorted(s_knots, s0, side="right") - 1, 0, path.unit.shape[0] - 1)
     t = np.concatenate([[0.0], np.cumsum(h)])
 
     def place(s: FloatArray) -> tuple[FloatArray, npt.NDArray[np.intp]]:
@@ -423,7 +422,7 @@ def _track_of(
         return path.points[i] + (s - s_knots[i])[:, None] * path.unit[i], i
 
     pos, seg_b = place(np.append(s0, path.length))
-    seg_b[-1] = seg_of[-1]
+    seg_b[-1] = seg_b[-2]  # the end: still on the last sample's segment
     vel = np.append(v0, v_end[-1])[:, None] * path.unit[seg_b]
     s_mid = s0 + 0.5 * v0 * h + 0.125 * a * h * h
     v_mid = v0 + 0.5 * a * h
