@@ -35,9 +35,9 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=serve, log_level=logging.INFO)
 
 
-def _fail(message: str) -> int:
+def _fail(message: str, code: int = EXIT_CONFIG) -> int:
     print(f"erep serve: {' '.join(message.split())}", file=sys.stderr)
-    return EXIT_CONFIG
+    return code
 
 
 def serve(args: argparse.Namespace) -> int:
@@ -67,8 +67,7 @@ def serve(args: argparse.Namespace) -> int:
         if bus is not None:
             bus.close()
     except (StoreUnavailableError, StationStartError) as exc:
-        print(f"erep serve: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 1
+        return _fail(str(exc), 1)
     log.info(
         "station: HTTP on http://%s:%d, data in %s, Zenoh %s",
         settings.host,

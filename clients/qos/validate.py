@@ -34,7 +34,14 @@ from typing import TYPE_CHECKING, Any, Final
 
 from pydantic import ValidationError
 
-from clients.exits import EXIT_BAD_INPUT, EXIT_ERROR, EXIT_INFEASIBLE, EXIT_OK, CliError
+from clients.exits import (
+    EXIT_BAD_INPUT,
+    EXIT_ERROR,
+    EXIT_INFEASIBLE,
+    EXIT_OK,
+    CliError,
+    one_line,
+)
 from clients.files import read_json
 from erep_engine.errors import ErepError, InfeasibleError, InvalidRequestError
 from erep_engine.schema import Plan, PlanRequest, Position
@@ -367,7 +374,7 @@ def _command(args: argparse.Namespace) -> int:
 
 
 def _fail(message: str, code: int) -> int:
-    print(f"erep validate: {' '.join(message.split())}", file=sys.stderr)
+    print(f"erep validate: {one_line(message)}", file=sys.stderr)
     return code
 
 
