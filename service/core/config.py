@@ -12,6 +12,7 @@ from typing import Annotated, Literal
 from pydantic import Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
+from erep_engine.schema import ID_PATTERN
 from service.contract.acl import STATION_COMMON_NAME
 from service.contract.keys import DEFAULT_ZENOH_ENDPOINT
 
@@ -206,10 +207,7 @@ class Settings(BaseSettings):
         import re
 
         for uav in value or ():
-            if (
-                not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}", uav)
-                or uav == STATION_COMMON_NAME
-            ):
+            if not re.fullmatch(ID_PATTERN, uav) or uav == STATION_COMMON_NAME:
                 raise ValueError(f"EREP_ZENOH_ACL_UAVS: {uav!r} is not a UAV id")
         return value
 
