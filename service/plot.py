@@ -98,10 +98,10 @@ def _draw_loop(ax: Axes, pts: FloatArray, colour: str, width: float, arrows: boo
         )
 
 
-def _top_view(ax: Axes, plan: Plan, zoom: bool = False) -> None:
+def _top_view(ax: Axes, plan: Plan, ring: FloatArray, zoom: bool = False) -> None:
+    """The top view on ``ax``; ``ring``: the plan's ``slice_boundary``."""
     z = plan.altitude_m
     faps = [(f.id, f.position) for f in plan.faps if f.position is not None]
-    ring = slice_boundary(plan)
     if len(ring) >= 4:
         ax.add_patch(Polygon(ring, closed=True, fc=_SLICE, ec=_SLICE, alpha=0.22, lw=1.5, zorder=1))
         ax.add_patch(Polygon(ring, closed=True, fill=False, ec=_SLICE, lw=1.6, zorder=2))
@@ -208,10 +208,10 @@ def render_plan(plan: Plan, fmt: PlotFormat = "svg", *, dpi: int = 110) -> bytes
         fig = Figure(figsize=(13, 6.6))
         top, side = fig.subplots(1, 2, width_ratios=[1.25, 1])
         fig.subplots_adjust(left=0.055, right=0.985, top=0.88, bottom=0.15, wspace=0.16)
-        _top_view(top, plan)
+        ring = slice_boundary(plan)  # the disc intersection: computed once, drawn twice
+        _top_view(top, plan, ring)
         faps = np.array([[f.position.x, f.position.y] for f in plan.faps if f.position])
         loop = _xy(plan.trajectory.waypoints)[:, :2]
-        ring = slice_boundary(plan)
         everything = np.vstack([a for a in (faps, loop, ring) if len(a)])
         x0, x1, y0, y1 = _extent(everything, 0.12)
         top.set_xlim(x0, x1)
@@ -222,7 +222,7 @@ def render_plan(plan: Plan, fmt: PlotFormat = "svg", *, dpi: int = 110) -> bytes
         detail_span = float(np.max(detail.max(axis=0) - detail.min(axis=0)))
         if detail_span < 0.2 * span:  # the slice is small: magnify it
             inset = top.inset_axes((0.56, 0.56, 0.42, 0.42))
-            _top_view(inset, plan, zoom=True)
+            _top_view(inset, plan, ring, zoom=True)
             ix0, ix1, iy0, iy1 = _extent(detail, 0.15)
             inset.set_xlim(ix0, ix1)
             inset.set_ylim(iy0, iy1)
