@@ -108,7 +108,7 @@ def test_late_joiner_gets_the_latest_plan_by_query(
     bus.publish(plan_v(1))
     bus.publish(plan_v(2))
     # the puts happen on the bus's thread: wait for them, or a slow one reaches the new agent
-    assert wait_for(lambda: bus.status().plans_published >= 2, timeout=10.0)
+    assert wait_for(lambda: (bus.status().plans_published or 0) >= 2, timeout=10.0)
     r = start_agent(agents, endpoint)
     # (the taken list, not the held version: the hook runs just after the plan is applied)
     assert wait_for(lambda: [v for _, v in r.taken] == [2], timeout=10.0), r.taken
